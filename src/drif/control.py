@@ -1,0 +1,74 @@
+"""The shared controller: ego-frame waypoints (+ optional target speed) -> highway-env action.
+
+Lateral: pure pursuit on the waypoint polyline. Longitudinal: PI control of speed, with a
+full-brake mode near standstill. Expert and learned agents drive through this same controller,
+so they are judged by the same actuation (TF++ style).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+WAYPOINT_DT = 0.5      # seconds between waypoints
+
+
+@dataclass
+class ControllerConfig:
+    kp: float = 2.0
+    ki: float = 0.1
+    a_min: float = -8.0
+    a_max: float = 4.0
+    steer_max: float = 0.7
+    lookahead_gain: float = 0.9      # seconds
+    lookahead_min: float = 4.0
+    wheelbase: float = 5.0           # highway-env vehicles steer about their centre, L = 5 m
+    stop_speed: float = 0.3
+
+
+class Controller:
+    def __init__(self, cfg: ControllerConfig | None = None, dt: float = 0.1):
+        self.cfg = cfg or ControllerConfig()
+        self.dt = dt
+        self.integral = 0.0
+
+    def reset(self) -> None:
+        self.integral = 0.0
+
+    @staticmethod
+    def speed_from_waypoints(wp: np.ndarray) -> float:
+        pts = np.vstack([[0.0, 0.0], wp[:2]])
+        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).mean() / WAYPOINT_DT)
+
+    def __call__(self, waypoints, speed: float, target_speed: float | None = None) -> np.ndarray:
+        c = self.cfg
+        wp = np.asarray(waypoints, float).reshape(-1, 2)
+        v_t = self.speed_from_waypoints(wp) if target_speed is None else float(target_speed)
+        # longitudinal
+        err = v_t - speed
+        if v_t < c.stop_speed and speed < 2.0:
+            acc = c.a_min if speed > 0.05 else -2.0
+            self.integral = 0.0
+        else:
+            self.integral = float(np.clip(self.integral + err * self.dt, -2.0, 2.0))
+            acc = c.kp * err + c.ki * self.integral
+        acc = float(np.clip(acc, c.a_min, c.a_max))
+        # lateral: aim point at the look-ahead distance along the polyline
+        ld = max(c.lookahead_min, c.lookahead_gain * speed)
+        poly = np.vstack([[0.0, 0.0], wp])
+        seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        if cum[-1] < 1.0:
+            steer = 0.0
+        else:
+            s = min(ld, cum[-1])
+            x = np.interp(s, cum, poly[:, 0])
+            y = np.interp(s, cum, poly[:, 1])
+            alpha = np.arctan2(y, x)
+            d = max(np.hypot(x, y), 1e-3)
+            steer = float(np.arctan2(2.0 * c.wheelbase * np.sin(alpha), d))
+        steer = float(np.clip(steer, -c.steer_max, c.steer_max))
+        # to highway-env ContinuousAction in [-1, 1] (acceleration_range [a_min, a_max])
+        a_n = 2.0 * (acc - c.a_min) / (c.a_max - c.a_min) - 1.0
+        s_n = steer / c.steer_max
+        return np.array([a_n, s_n], dtype=np.float32)

@@ -1,0 +1,159 @@
+"""Polyline paths with arc length: the one geometric primitive of the simulator.
+
+Every lane, every vehicle route and every ego route is a :class:`Path`, sampled at about 1 m.
+Conventions follow highway-env: x to the right, y down (screen axes); heading is the angle from
++x; the lateral offset is positive to the right of the heading, ``p + lat * (-sin h, cos h)``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _resample(pts: np.ndarray, ds: float) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-6])
+    pts = pts[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    n = max(2, int(np.ceil(s[-1] / ds)) + 1)
+    si = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(si, s, pts[:, 0]), np.interp(si, s, pts[:, 1])], axis=1)
+
+
+class Path:
+    """A directed polyline. ``xy`` (N,2), ``s`` (N,), ``heading`` (N,), ``length``, ``width``."""
+
+    def __init__(self, pts, width: float = 3.6, ds: float = 1.0, name: str = ""):
+        self.xy = _resample(np.asarray(pts, dtype=float), ds)
+        d = np.diff(self.xy, axis=0)
+        self.seg_len = np.linalg.norm(d, axis=1)
+        self.s = np.concatenate([[0.0], np.cumsum(self.seg_len)])
+        self.length = float(self.s[-1])
+        h = np.arctan2(d[:, 1], d[:, 0])
+        self.seg_heading = h
+        self.heading = np.concatenate([h, h[-1:]])
+        self.width = float(width)
+        self.name = name
+        self._dir = d / self.seg_len[:, None]
+        self._window_cache: dict = {}
+
+    # ----------------------------------------------------------------- queries
+    def at(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Position(s) and heading(s) at arc length ``s`` (extrapolated linearly past the ends)."""
+        s = np.asarray(s, dtype=float)
+        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.seg_len) - 1)
+        ds = s - self.s[i]
+        xy = self.xy[i] + self._dir[i] * ds[..., None]
+        return xy, self.seg_heading[i]
+
+    def pose(self, s, lat=0.0) -> tuple[np.ndarray, np.ndarray]:
+        xy, h = self.at(s)
+        lat = np.asarray(lat, dtype=float)
+        n = np.stack([-np.sin(h), np.cos(h)], axis=-1)
+        return xy + n * lat[..., None], h
+
+    def project(self, xy) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length and signed lateral offset of point(s) ``xy`` (M,2) on the path.
+
+        Points beyond the ends get ``s`` < 0 or > length (extrapolated along the end segments).
+        """
+        p = np.atleast_2d(np.asarray(xy, dtype=float))
+        a = self.xy[:-1]
+        rel = p[:, None, :] - a[None, :, :]                      # M,S,2
+        t = np.einsum("msk,sk->ms", rel, self._dir)              # along each segment
+        tc = np.clip(t, 0.0, self.seg_len[None, :])
+        perp = rel - tc[..., None] * self._dir[None]
+        d2 = np.einsum("msk,msk->ms", perp, perp)
+        j = np.argmin(d2, axis=1)
+        m = np.arange(len(p))
+        tj = t[m, j]
+        # only extrapolate on the end segments
+        tj = np.where((j > 0) & (tj < 0), 0.0, tj)
+        tj = np.where((j < len(self.seg_len) - 1) & (tj > self.seg_len[j]), self.seg_len[j], tj)
+        s = self.s[j] + tj
+        dj = self._dir[j]
+        r = rel[m, j]
+        lat = -r[:, 0] * dj[:, 1] + r[:, 1] * dj[:, 0]
+        return s, lat
+
+    def project_window(self, xy, s_lo: float, s_hi: float) -> tuple[np.ndarray, np.ndarray]:
+        """Like :meth:`project`, restricted to the part of the path between s_lo and s_hi."""
+        i0 = max(0, int(np.searchsorted(self.s, s_lo)) - 1)
+        i1 = min(len(self.s), int(np.searchsorted(self.s, s_hi)) + 2)
+        if i1 - i0 < 2:
+            return self.project(xy)
+        sub = self._window_cache.get((i0, i1))
+        if sub is None:
+            sub = Path.__new__(Path)
+            sub.xy, sub.s, sub.seg_len = self.xy[i0:i1], self.s[i0:i1], self.seg_len[i0:i1 - 1]
+            sub._dir, sub.seg_heading = self._dir[i0:i1 - 1], self.seg_heading[i0:i1 - 1]
+            if len(self._window_cache) > 256:
+                self._window_cache.clear()
+            self._window_cache[(i0, i1)] = sub
+        s, lat = Path.project(sub, xy)
+        return s, lat
+
+    def heading_at(self, s) -> np.ndarray:
+        return self.at(s)[1]
+
+    def sub(self, s0: float, s1: float, name: str | None = None) -> "Path":
+        s0, s1 = max(0.0, s0), min(self.length, s1)
+        inner = self.xy[(self.s > s0) & (self.s < s1)]
+        pts = np.concatenate([self.at(np.array([s0]))[0], inner, self.at(np.array([s1]))[0]])
+        return Path(pts, self.width, name=name or self.name)
+
+    def offset(self, lat: float, name: str = "") -> "Path":
+        xy, _ = self.pose(self.s, np.full(len(self.s), lat))
+        return Path(xy, self.width, name=name)
+
+
+def concat(paths: list[Path], name: str = "") -> Path:
+    """Join paths end to start (dropping duplicated joints)."""
+    pts = [paths[0].xy]
+    for p in paths[1:]:
+        pts.append(p.xy[1:] if np.linalg.norm(p.xy[0] - pts[-1][-1]) < 1e-3 else p.xy)
+    return Path(np.concatenate(pts), paths[0].width, name=name)
+
+
+def straight(p0, p1, ds: float = 1.0) -> np.ndarray:
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    n = max(2, int(np.ceil(np.linalg.norm(p1 - p0) / ds)) + 1)
+    return p0 + (p1 - p0) * np.linspace(0, 1, n)[:, None]
+
+
+def arc(center, radius: float, a0: float, a1: float, ds: float = 1.0) -> np.ndarray:
+    """Points on a circle from angle a0 to a1 (radians, screen axes; a1 < a0 turns the other way)."""
+    n = max(2, int(np.ceil(abs(a1 - a0) * radius / ds)) + 1)
+    a = np.linspace(a0, a1, n)
+    return np.asarray(center, float) + radius * np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def smoothstep_shift(path: Path, s0: float, s1: float, lat0: float, lat1: float) -> np.ndarray:
+    """Points of ``path`` with a lateral offset that moves smoothly from lat0 (before s0) to lat1 (after s1)."""
+    u = np.clip((path.s - s0) / max(s1 - s0, 1e-6), 0, 1)
+    w = u * u * (3 - 2 * u)
+    lat = lat0 + (lat1 - lat0) * w
+    xy, _ = path.pose(path.s, lat)
+    return xy
+
+
+def box_corners(xy, heading, length, width) -> np.ndarray:
+    """Corners (…,4,2) of oriented boxes."""
+    xy = np.asarray(xy, float)
+    c, s = np.cos(heading), np.sin(heading)
+    f = np.stack([c, s], -1)[..., None, :]
+    l = np.stack([-s, c], -1)[..., None, :]
+    sx = np.array([1, 1, -1, -1])[:, None] * 0.5
+    sy = np.array([1, -1, -1, 1])[:, None] * 0.5
+    L = np.asarray(length, float)[..., None, None]
+    W = np.asarray(width, float)[..., None, None]
+    return xy[..., None, :] + f * sx * L + l * sy * W
+
+
+def curvature_speed(path: Path, a_lat: float, v_cap: float = 40.0) -> np.ndarray:
+    """Highest speed at each path sample that keeps lateral acceleration below ``a_lat``."""
+    dh = np.diff(np.unwrap(path.heading))
+    ds = np.maximum(np.diff(path.s), 1e-6)
+    k = np.abs(np.concatenate([dh / ds, [0.0]]))
+    # smooth over +-3 m so polyline kinks do not read as sharp curves
+    k = np.convolve(k, np.ones(7) / 7, mode="same")
+    return np.minimum(v_cap, np.sqrt(a_lat / np.maximum(k, 1e-6)))
