@@ -20,8 +20,8 @@ class ControllerConfig:
     a_min: float = -8.0
     a_max: float = 4.0
     steer_max: float = 0.7
-    lookahead_gain: float = 0.9      # seconds
-    lookahead_min: float = 4.0
+    lookahead_gain: float = 0.6      # seconds
+    lookahead_min: float = 3.0
     wheelbase: float = 5.0           # highway-env vehicles steer about their centre, L = 5 m
     stop_speed: float = 0.3
 

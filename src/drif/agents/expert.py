@@ -188,7 +188,7 @@ class Expert(Agent):
             if jb is not None:
                 entry, exit_ = jb[name]
                 if front < entry and entry - front < 40 and not self.entered:
-                    if not env.traffic.may_enter(pseudo, env.traffic.actors, None, None, None, env.t, margin=2.5):
+                    if not env.traffic.may_enter(pseudo, env.traffic.actors, None, None, None, env.t, margin=1.5):
                         pts.append(entry - 0.8)
                     elif entry - front < 2.0:
                         self.entered = True
@@ -251,7 +251,8 @@ class Expert(Agent):
             ss.append(sv)
             vv.append(cur)
         ss, vv = np.array(ss), np.array(vv)
-        u = np.clip(T_R / cfg.lane_change_time, 0, 1) if abs(lat) > 0.3 else np.ones_like(T_R)
+        t_lat = cfg.lane_change_time if is_change else 1.2      # lane change, or converge to the centre
+        u = np.clip(T_R / t_lat, 0, 1)
         lat_t = lat * (1 - u * u * (3 - 2 * u))
         xy, hh = p.pose(ss, lat_t)
         dl = np.gradient(lat_t) / np.maximum(np.gradient(ss), 0.05)

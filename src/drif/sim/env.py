@@ -25,6 +25,7 @@ from drif.sim.traffic import Actor, TrafficManager
 DT = 0.1
 COMMANDS = ("follow_lane", "change_left", "change_right", "turn_left", "turn_right", "straight")
 BLOCKED_S, DEVIATION_M, ROUTE_END_M = 60.0, 30.0, 10.0
+TRAFFIC_RADIUS = 45.0   # Bench2Drive keeps its background traffic within ~30-45 m of the ego
 
 
 class EgoVehicle(Vehicle):
@@ -105,7 +106,7 @@ class DrifEnv(AbstractEnv):
         # monitors
         self.progress = 0.0
         self.events: list[dict] = []
-        self.trace = {k: [] for k in ("t", "x", "y", "yaw", "speed", "traffic_speed")}
+        self.trace = {k: [] for k in ("t", "x", "y", "yaw", "speed", "traffic_speed", "progress")}
         self.odometer = 0.0
         self.outside_dist = 0.0
         self.stopped_time = 0.0
@@ -219,7 +220,7 @@ class DrifEnv(AbstractEnv):
             if -1.0 <= ps[0] <= p.length + 1.0:
                 if abs(pl[0]) <= p.width / 2 + 1.2:
                     on_any = True
-                if name in self.corridor and abs(pl[0]) <= p.width / 2 + 0.2:
+                if name in self.corridor and abs(pl[0]) <= p.width / 2 + 0.5:
                     on_route = True
                     break
         if not on_any:
@@ -283,10 +284,12 @@ class DrifEnv(AbstractEnv):
         tr["y"].append(float(ego.position[1]))
         tr["yaw"].append(float(ego.heading))
         tr["speed"].append(float(ego.speed))
-        if self.traffic.actors:
-            oxy = np.array([a.position for a in self.traffic.actors])
-            osp = np.array([a.speed for a in self.traffic.actors])
-            tr["traffic_speed"].append(traffic_speed_sample(ego.position, oxy, osp))
+        tr["progress"].append(float(self.progress))
+        bg = [a for a in self.traffic.actors if not a.flags.get("scenario") and not a.flags["parked"]]
+        if bg:
+            oxy = np.array([a.position for a in bg])
+            osp = np.array([a.speed for a in bg])
+            tr["traffic_speed"].append(traffic_speed_sample(ego.position, oxy, osp, radius=TRAFFIC_RADIUS))
         else:
             tr["traffic_speed"].append(None)
 

@@ -168,7 +168,7 @@ class StoppedVehicle(Scenario):
         ego_lane = env.route["ego"]["path"]
         s_obs = p["obstacle_s"]
         if self.obstacle == "vehicle":
-            env.spawn(ego_lane, s_obs, 0.0, v0=0.0, parked=True)
+            env.spawn(ego_lane, s_obs, 0.0, v0=0.0, parked=True, scenario=True)
         else:
             path = env.layout.paths[ego_lane]
             from highway_env.vehicle.objects import Obstacle
@@ -201,7 +201,7 @@ class SlowTruck(Scenario):
 
     def populate(self, env, p, rng):
         ego_lane = env.route["ego"]["path"]
-        env.spawn(ego_lane, p["truck_s"], p["truck_v"], v0=p["truck_v"], length=10.0, width=2.5, kind="truck")
+        env.spawn(ego_lane, p["truck_s"], p["truck_v"], v0=p["truck_v"], length=10.0, width=2.5, kind="truck", scenario=True)
         other = [c for c in env.route["corridor"] if c != ego_lane][0]
         lane_traffic(env, other, 0, 600, p["gap"], p["v"], keep_clear=[(5, 40)])
 
@@ -222,7 +222,7 @@ class HardBrake(Scenario):
     def populate(self, env, p, rng):
         ego_lane = env.route["ego"]["path"]
         s0 = env.route["ego"]["s0"]
-        env.lead = env.spawn(ego_lane, s0 + p["lead_gap"] + 5.0, p["lead_v"], v0=p["lead_v"])
+        env.lead = env.spawn(ego_lane, s0 + p["lead_gap"] + 5.0, p["lead_v"], v0=p["lead_v"], scenario=True)
         env.lead_state = "cruise"
         for lane in env.route["corridor"]:
             if lane != ego_lane:
@@ -259,7 +259,7 @@ class CutIn(Scenario):
     def populate(self, env, p, rng):
         s0 = env.route["ego"]["s0"]
         lane = f"L{p['cut_lane']}"
-        env.cutter = env.spawn(lane, s0 + p["start_ahead"], p["v_cut"] + 3.0, v0=p["v_cut"] + 3.0)
+        env.cutter = env.spawn(lane, s0 + p["start_ahead"], p["v_cut"] + 3.0, v0=p["v_cut"] + 3.0, scenario=True)
         env.cut_state = "wait"
         ego_lane = env.route["ego"]["path"]
         for ln in env.route["corridor"]:
@@ -329,7 +329,7 @@ class EmergencyVehicle(Scenario):
     def populate(self, env, p, rng):
         ego_lane = env.route["ego"]["path"]
         s0 = env.route["ego"]["s0"]
-        env.spawn(ego_lane, s0 - p["ev_behind"], p["ev_v"] - 4, v0=p["ev_v"], emergency=True, kind="emergency",
+        env.spawn(ego_lane, s0 - p["ev_behind"], p["ev_v"] - 4, v0=p["ev_v"], emergency=True, kind="emergency", scenario=True,
                   T=0.8, a_max=3.0)
         for lane in env.route["corridor"]:
             if lane != ego_lane:
@@ -357,7 +357,7 @@ def junction_spec(rng, kind: str, arm: int, move: str, **lp) -> dict:
                 scenario_window=[in_len - s0 - 30.0, conn_end - s0, 90.0])
 
 
-def junction_traffic(env, rng, exclude_arms=(), rate=(0.06, 0.14), ego_arm_clear=True) -> None:
+def junction_traffic(env, rng, exclude_arms=(), rate=(0.06, 0.14), ego_arm_ahead=True) -> None:
     lay = env.layout
     names = RB_ARMS if lay.name == "roundabout" else ARM_NAMES
     ego_path = env.route["ego"]["path"]
@@ -373,10 +373,10 @@ def junction_traffic(env, rng, exclude_arms=(), rate=(0.06, 0.14), ego_arm_clear
             ok = True
             if k == ego_arm:
                 s0 = env.route["ego"]["s0"]
-                ok = not (s0 - 30 < s < s0 + 25)
+                ok = not (s0 - 30 < s < s0 + 25) and (ego_arm_ahead or s < s0)
             if ok:
                 env.spawn(paths[int(rng.integers(len(paths)))], s, lay.speed_limit * U(rng, 0.5, 0.8))
-            s += U(rng, 16, 40)
+            s += U(rng, 25, 60)
         if k != ego_arm:
             env.sources.append((paths, U(rng, *rate)))
 
@@ -387,11 +387,11 @@ class MinorRoadEntry(Scenario):
     def sample(self, rng):
         spec = junction_spec(rng, "priority", arm=int(rng.choice([1, 3])), move=str(rng.choice(["S", "L", "R"])),
                              minor_kind="yield")
-        spec["params"] = dict(rate=[U(rng, 0.12, 0.2), U(rng, 0.2, 0.3)])
+        spec["params"] = dict(rate=[U(rng, 0.04, 0.07), U(rng, 0.07, 0.11)])
         return spec
 
     def populate(self, env, p, rng):
-        junction_traffic(env, rng, rate=p["rate"])
+        junction_traffic(env, rng, rate=p["rate"], ego_arm_ahead=False)
         env.sources = [(ps, r * (1.0 if ps[0][0] in "WE" else 0.2)) for ps, r in env.sources]
 
 
@@ -400,7 +400,7 @@ class RoundaboutYield(Scenario):
 
     def sample(self, rng):
         spec = junction_spec(rng, "roundabout", arm=int(rng.integers(4)), move=str(int(rng.integers(1, 4))))
-        spec["params"] = dict(rate=[U(rng, 0.1, 0.16), U(rng, 0.16, 0.25)])
+        spec["params"] = dict(rate=[U(rng, 0.05, 0.08), U(rng, 0.08, 0.13)])
         return spec
 
     def populate(self, env, p, rng):
@@ -414,7 +414,7 @@ class SignalizedJunction(Scenario):
     def sample(self, rng):
         spec = junction_spec(rng, "signalized", arm=int(rng.integers(4)), move=str(rng.choice(["S", "L", "R"])))
         spec["layout_params"]["cycle"] = dict(green=U(rng, 12, 18), amber=3.0, all_red=2.0, offset=U(rng, 0, 40))
-        spec["params"] = dict(rate=[0.05, 0.12])
+        spec["params"] = dict(rate=[0.03, 0.08])
         return spec
 
     def populate(self, env, p, rng):
@@ -427,11 +427,11 @@ class StopSign(Scenario):
     def sample(self, rng):
         spec = junction_spec(rng, "priority", arm=int(rng.choice([1, 3])), move=str(rng.choice(["S", "L", "R"])),
                              minor_kind="stop")
-        spec["params"] = dict(rate=[0.05, 0.12])
+        spec["params"] = dict(rate=[0.03, 0.08])
         return spec
 
     def populate(self, env, p, rng):
-        junction_traffic(env, rng, rate=p["rate"])
+        junction_traffic(env, rng, rate=p["rate"], ego_arm_ahead=False)
         env.sources = [(ps, r * (1.0 if ps[0][0] in "WE" else 0.2)) for ps, r in env.sources]
 
 

@@ -133,6 +133,7 @@ class TrafficManager:
                         uids.append(getattr(everyone[j], "uid", -1))
             # --- stop lines
             front = a.s + a.LENGTH / 2
+            light_stop = False
             for s_stop, sl in self.stops_by_path.get(a.path_name, []):
                 d = s_stop - front
                 if d < -0.5 or d > 80:
@@ -141,6 +142,7 @@ class TrafficManager:
                     st = self.light_state(sl, t)
                     if st == "red" or (st == "amber" and d > v * v / (2 * 3.5) + 1.0):
                         gaps.append(d), vleads.append(0.0), uids.append(None)
+                        light_stop = True
                 elif sl.kind == "stop" and sl.id not in a.stopped_at:
                     if d < 3.0 and v < 0.2:
                         a.stopped_at.add(sl.id)
@@ -156,7 +158,7 @@ class TrafficManager:
                     a.reserved = True                     # already in the box: go on
                 elif not a.reserved and 0 <= entry - front < 40:
                     if self.may_enter(a, everyone, ego, ego_path_name, ego_s, t):
-                        if entry - front < 4.0 and self._stop_done(a):
+                        if entry - front < 4.0 and self._stop_done(a) and not light_stop:
                             a.reserved = True
                     else:
                         gaps.append(entry - front - 0.5 + 2.0), vleads.append(0.0), uids.append(None)
@@ -182,14 +184,28 @@ class TrafficManager:
         entry, exit_ = self.layout.meta["junction"][name]
         return s + length / 2 > entry and s - length / 2 < exit_
 
+    @staticmethod
+    def travel_time(d: float, v: float, a: float = 2.0, v_max: float = 10.0) -> float:
+        """Time to cover ``d`` metres from speed ``v``, accelerating at ``a`` up to ``v_max``."""
+        if d <= 0:
+            return 0.0
+        v = min(max(v, 0.0), v_max)
+        d_acc = (v_max ** 2 - v ** 2) / (2 * a)
+        if d <= d_acc:
+            return (-v + np.sqrt(v * v + 2 * a * d)) / a
+        return (v_max - v) / a + (d - d_acc) / v_max
+
     def may_enter(self, a, everyone, ego, ego_path_name, ego_s, t, margin: float = 1.5) -> bool:
-        """Junction-box rule: no conflicting vehicle inside; yield to conflicting vehicles with
-        priority that would arrive before we clear; among equals, first come first served."""
+        return self.blocker(a, everyone, ego, ego_path_name, ego_s, t, margin) is None
+
+    def blocker(self, a, everyone, ego, ego_path_name, ego_s, t, margin: float = 1.5):
+        """Junction-box rule: no conflicting vehicle inside; yield to a conflicting vehicle with
+        priority that would reach a shared conflict zone before we have cleared it (plus
+        ``margin`` seconds); among equals, first come first served (ties by id)."""
         jb = self.layout.meta["junction"]
         entry, exit_ = jb[a.path_name]
-        front = a.s + a.LENGTH / 2
+        front, back = a.s + a.LENGTH / 2, a.s - a.LENGTH / 2
         t_a_in = max(entry - front, 0.0) / max(a.speed, 1.5)
-        t_a_clear = (exit_ - a.s + a.LENGTH / 2 + 1.0) / max(a.speed, 3.0) + (2.0 if a.speed < 2 else 0.0)
         for o in everyone:
             if o is a:
                 continue
@@ -204,33 +220,36 @@ class TrafficManager:
             zones = self.layout.conflicts(a.path_name, o_name)
             if not zones:
                 continue
-            o_entry, o_exit = jb[o_name]
+            o_entry, _ = jb[o_name]
             o_front = o_s + o.LENGTH / 2
             if o_in is None:
                 o_in = self.inside_junction(o_name, o_s, o.LENGTH)
+            elif o_in and o_front < o_entry - 0.5 and o.speed < 0.5:
+                o_in = False                       # reserved but waiting before the box
             if o_in:
                 if o_s - o.LENGTH / 2 < max(z[3] for z in zones) + 1.0:
-                    return False
+                    return o
                 continue
-            if o_front > o_entry or o_entry - o_front > 60:
+            if o_front > o_entry or o_entry - o_front > 80:
                 continue
             if o is not ego and getattr(o, "flags", None) is not None:
-                if any(sl.kind == "light" and self.light_state(sl, t) != "green" and not o.flags["ignore_lights"]
-                       for _, sl in self.stops_by_path.get(o_name, [])):
+                if not o.flags["ignore_lights"] and any(
+                        sl.kind == "light" and self.light_state(sl, t) != "green"
+                        for _, sl in self.stops_by_path.get(o_name, [])):
                     continue
-            elif o is ego:
-                if any(sl.kind == "light" and self.light_state(sl, t) == "red" for _, sl in self.stops_by_path.get(o_name, [])):
-                    continue
-            t_o_in = (o_entry - o_front) / max(o.speed, 0.3)
-            pa, pb = zones[0][4], zones[0][5]
-            if pb > pa:
-                if t_o_in < t_a_clear + margin:
-                    return False
-            elif pb == pa:
-                if t_o_in < t_a_in - 0.3 or (abs(t_o_in - t_a_in) <= 0.3 and o_uid < a.uid):
+            elif o is ego and any(sl.kind == "light" and self.light_state(sl, t) == "red"
+                                  for _, sl in self.stops_by_path.get(o_name, [])):
+                continue
+            t_o_entry = (o_entry - o_front) / max(o.speed, 0.3)
+            for a_in, a_out, b_in, b_out, pa, pb in zones:
+                t_o_in = (b_in - o_front) / max(o.speed, 0.3)
+                t_a_clear = self.travel_time(a_out - back + 1.0, a.speed) + 0.5
+                if pb > pa and t_o_in < t_a_clear + margin:
+                    return o
+                if pb == pa and (t_o_entry < t_a_in - 0.3 or (abs(t_o_entry - t_a_in) <= 0.3 and o_uid < a.uid)):
                     if t_o_in < t_a_clear + margin:
-                        return False
-        return True
+                        return o
+        return None
 
     def _yield_gap(self, a, everyone, ego, ego_path_name, ego_s, margin: float = 1.5) -> float | None:
         """Distance to the stop point before the first conflict zone where ``a`` must yield."""

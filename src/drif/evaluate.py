@@ -1,0 +1,102 @@
+"""Closed-loop evaluation of an agent on a route suite, in parallel worker processes.
+
+Each route runs in a fresh environment built from its spec, so the records do not depend on
+the number of workers or on the order routes finish in. A route that raises is recorded as
+``Failed - Simulation crashed`` with its error, and the run goes on.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+import traceback
+from typing import Callable
+
+from tqdm import tqdm
+
+from drif import scoring
+from drif.control import Controller
+
+AgentFactory = Callable[[], "object"]
+
+
+def run_route(route: dict, make_agent: AgentFactory, record_frames: bool = False) -> dict:
+    """Drive one route with a fresh agent; returns the route log (see drif.scoring)."""
+    from drif.sim.env import DrifEnv
+    t0 = time.time()
+    env = None
+    try:
+        env = DrifEnv(config={"route": route})
+        agent = make_agent()
+        agent.reset(route)
+        ctl = Controller()
+        obs = env.observe()
+        done = False
+        while not done:
+            out = agent.act(obs, env.privileged() if agent.privileged else None)
+            action = ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed"))
+            obs, _, done, _, _ = env.step(action)
+        log = env.route_log()
+    except Exception as exc:  # noqa: BLE001 - a crashed route is a result, not a stop
+        err = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}"
+        if env is not None and getattr(env, "route", None) is not None and hasattr(env, "events"):
+            log = env.route_log(error=err)
+        else:
+            log = crashed_log(route, err)
+    log["duration_system"] = time.time() - t0
+    return log
+
+
+def crashed_log(route: dict, err: str) -> dict:
+    ref_len = sum(s1 - s0 for _, s0, s1 in route["reference"])
+    return {"index": route["index"], "route_id": route["id"], "scenario_name": route["scenario"],
+            "abilities": list(route["abilities"]), "layout": route["layout"], "route_length": ref_len,
+            "duration_game": 0.0, "duration_system": 0.0, "progress_pct": 0.0, "dist_to_end": ref_len,
+            "distance_driven": 0.0, "error": err, "events": [],
+            "trace": {k: [] for k in ("t", "x", "y", "yaw", "speed", "traffic_speed", "progress")},
+            "bg_crashes": 0}
+
+
+_FACTORY: AgentFactory | None = None
+
+
+def _init(factory):
+    global _FACTORY
+    _FACTORY = factory
+    import torch
+    torch.set_num_threads(1)
+
+
+def _work(route):
+    return run_route(route, _FACTORY)
+
+
+def evaluate(routes: list[dict], make_agent: AgentFactory, workers: int = 0,
+             progress: bool = True, desc: str = "routes") -> list[dict]:
+    """Run every route; returns the logs in suite order. ``workers`` 0 = all cores."""
+    workers = workers or os.cpu_count() or 1
+    workers = max(1, min(workers, len(routes)))
+    bar = tqdm(total=len(routes), desc=desc, disable=not progress, unit="route")
+    logs: list[dict] = []
+    if workers == 1:
+        _init(make_agent)
+        for r in routes:
+            logs.append(_work(r))
+            bar.update()
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(workers, initializer=_init, initargs=(make_agent,)) as pool:
+            for log in pool.imap_unordered(_work, routes):
+                logs.append(log)
+                bar.update()
+    bar.close()
+    logs.sort(key=lambda l: l["index"])
+    return logs
+
+
+def evaluate_to(out_dir: str, routes: list[dict], make_agent: AgentFactory, workers: int = 0,
+                progress: bool = True) -> dict:
+    """Evaluate and write route_records.json, routes.csv and metrics.json (last) to ``out_dir``."""
+    os.makedirs(out_dir, exist_ok=True)
+    logs = evaluate(routes, make_agent, workers, progress)
+    return scoring.write_outputs(out_dir, logs)
