@@ -159,6 +159,9 @@ class Expert(Agent):
         de = env.layout.dead_ends.get(name)
         if de is not None:
             pts.append(de - 1.0)
+        limit = env.route.get("lane_limits", {}).get(name)
+        if limit is not None and name not in env.goal_paths:
+            pts.append(limit)                 # wait for a gap rather than miss the exit
         route_path = env.route["ego_path_for_traffic"]
         if route_path == name:
             for sl in env.route["stop_lines"]:

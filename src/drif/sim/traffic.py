@@ -152,8 +152,8 @@ class TrafficManager:
             jb = self.layout.meta.get("junction")
             if jb is not None and not a.flags["ignore_conflicts"]:
                 entry, exit_ = jb[a.path_name]
-                if a.reserved and a.s - a.LENGTH / 2 > exit_:
-                    a.reserved = False
+                if a.reserved and (a.s - a.LENGTH / 2 > exit_ or (light_stop and front < entry)):
+                    a.reserved = False               # left the box, or held back by the light
                 elif not a.reserved and front >= entry and a.s - a.LENGTH / 2 < exit_:
                     a.reserved = True                     # already in the box: go on
                 elif not a.reserved and 0 <= entry - front < 40:
@@ -224,8 +224,6 @@ class TrafficManager:
             o_front = o_s + o.LENGTH / 2
             if o_in is None:
                 o_in = self.inside_junction(o_name, o_s, o.LENGTH)
-            elif o_in and o_front < o_entry - 0.5 and o.speed < 0.5:
-                o_in = False                       # reserved but waiting before the box
             if o_in:
                 if o_s - o.LENGTH / 2 < max(z[3] for z in zones) + 1.0:
                     return o
