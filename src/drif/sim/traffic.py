@@ -121,16 +121,29 @@ class TrafficManager:
             near = np.where(np.linalg.norm(pos - a.position, axis=1) < LOOK_AHEAD)[0]
             near = [j for j in near if everyone[j] is not a]
             if near:
-                s_o, lat_o = a.path.project(pos[near])
+                # centre and both ends of each vehicle: a car crossing at an angle blocks the
+                # corridor with its nose before its centre is in it
+                f = np.stack([np.cos(hdg[near]), np.sin(hdg[near])], 1) * (lens[near, None] / 2 - 0.5)
+                pts = np.concatenate([pos[near], pos[near] + f, pos[near] - f])
+                s_all, lat_all = a.path.project_window(pts, a.s - 10, a.s + LOOK_AHEAD)
+                m = len(near)
                 for k, j in enumerate(near):
-                    ds = s_o[k] - a.s
-                    w = (a.WIDTH + everyone[j].WIDTH) / 2 + 0.3
-                    if 0 < ds < LOOK_AHEAD and abs(lat_o[k]) < w:
-                        gap = ds - (a.LENGTH + lens[j]) / 2
-                        vl = spd[j] * np.cos(hdg[j] - a.path.heading_at(np.array([s_o[k]]))[0])
-                        gaps.append(gap)
-                        vleads.append(max(vl, 0.0))
-                        uids.append(getattr(everyone[j], "uid", -1))
+                    o = everyone[j]
+                    w_c = (a.WIDTH + o.WIDTH) / 2 + 0.3
+                    w_e = a.WIDTH / 2 + 1.0
+                    cand = [s_all[k]] if abs(lat_all[k]) < w_c else []
+                    cand += [s_all[k + i * m] for i in (1, 2) if abs(lat_all[k + i * m]) < w_e]
+                    cand = [c for c in cand if c - a.s > 0]
+                    if not cand:
+                        continue
+                    s_hit = min(cand)
+                    gap = (s_hit - a.s) - a.LENGTH / 2 - (o.LENGTH / 2 if abs(lat_all[k]) < w_c and s_hit == s_all[k] else 0.5)
+                    if gap > LOOK_AHEAD:
+                        continue
+                    vl = spd[j] * np.cos(hdg[j] - a.path.heading_at(np.array([s_hit]))[0])
+                    gaps.append(gap)
+                    vleads.append(max(vl, 0.0))
+                    uids.append(getattr(o, "uid", -1))
             # --- stop lines
             front = a.s + a.LENGTH / 2
             light_stop = False
@@ -212,7 +225,10 @@ class TrafficManager:
             if o is ego:
                 if ego_path_name is None or ego_s is None or getattr(a, "flags", {}).get("ignore_ego"):
                     continue
-                o_name, o_s, o_uid, o_in = ego_path_name, ego_s, -1, None
+                o_name, o_s, o_uid = ego_path_name, ego_s, -1
+                # the ego counts as inside once it is committing to the box
+                o_entry0 = jb[o_name][0] if o_name in jb else 0.0
+                o_in = True if (0 <= o_entry0 - (o_s + o.LENGTH / 2) < 3.0 and o.speed > 0.5) else None
             else:
                 o_name, o_s, o_uid, o_in = o.path_name, o.s, o.uid, o.reserved
             if o_name not in jb:

@@ -1,0 +1,129 @@
+"""The one entry point: ``python -m drif.run [+ablation=<name>] [scale=...] [seed=...]``.
+
+Runs one variant and writes ``<paths.results>/runs/<name>/seed_<seed>/``: ``suite.json``,
+``route_records.json``, ``routes.csv``, ``metrics.json``, ``config.yaml`` and, last,
+``run.json`` (the summary: metrics, provenance, wall time). A run whose ``run.json`` exists is
+skipped unless ``force=true``, so re-issuing a crashed sweep resumes it.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import time
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from drif.config import AGENTS, register
+
+register()
+CONF_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def agent_factory(kind: str):
+    """A picklable zero-argument callable that makes a fresh agent of ``kind``."""
+    from drif.agents.base import SanityCruise, SanityStop
+    from drif.agents.expert import Expert
+    table = {"expert": Expert, "sanity_stop": SanityStop, "sanity_cruise": SanityCruise}
+    if kind == "drif":
+        raise NotImplementedError(
+            "agent.kind=drif (the learned DRiF model) is not built yet: it needs the training data "
+            "and model issues. Run a benchmark row instead: +ablation=expert | sanity_stop | sanity_cruise")
+    if kind not in table:
+        raise ConfigError(f"unknown agent.kind {kind!r}; choose one of {list(AGENTS)}")
+    return table[kind]
+
+
+def suite_for(cfg: DictConfig) -> list[dict]:
+    from drif.sim.routes import make_suite, read_suite, smoke_suite
+    if cfg.bench.suite_file:
+        if not os.path.exists(cfg.bench.suite_file):
+            raise ConfigError(f"bench.suite_file {cfg.bench.suite_file!r} does not exist; "
+                              "write one with drif.sim.routes.write_suite or leave it unset")
+        routes = read_suite(cfg.bench.suite_file)
+    elif cfg.scale.name == "smoke" and cfg.bench.n_routes == 14 and not cfg.bench.scenarios:
+        routes = smoke_suite(cfg.bench.seed)
+    else:
+        routes = make_suite(cfg.bench.seed, cfg.bench.n_routes,
+                            scenarios=list(cfg.bench.scenarios) if cfg.bench.scenarios else None)
+    return routes
+
+
+def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) -> str:
+    c = OmegaConf.to_container(cfg, resolve=True)
+    for key in drop:
+        node = c
+        *head, last = key.split(".")
+        for h in head:
+            node = node.get(h, {})
+        node.pop(last, None)
+    return hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def git_sha() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=os.path.dirname(__file__), timeout=10).stdout.strip() or None
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def _atomic_text(path: str, text: str) -> None:
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def run(cfg: DictConfig) -> dict:
+    from drif.evaluate import evaluate
+    from drif import scoring
+    from drif.sim.routes import write_suite
+
+    out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
+    summary_path = os.path.join(out, "run.json")
+    if os.path.exists(summary_path) and not cfg.force:
+        with open(summary_path) as f:
+            summary = json.load(f)
+        print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
+        return summary["metrics"]
+    make_agent = agent_factory(cfg.agent.kind)
+    os.makedirs(out, exist_ok=True)
+    _atomic_text(os.path.join(out, "config.yaml"), OmegaConf.to_yaml(cfg, resolve=True))
+    t0 = time.time()
+    routes = suite_for(cfg)
+    write_suite(routes, os.path.join(out, "suite.json"))
+    print(f"[drif] {cfg.name} seed {cfg.seed}: evaluating {len(routes)} routes -> {out}")
+    logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes")
+    t_eval = time.time() - t0
+    metrics = scoring.write_outputs(out, logs)
+    summary = {"name": cfg.name, "seed": cfg.seed, "metrics": metrics,
+               "provenance": {"git_sha": git_sha(), "config_hash": config_hash(cfg),
+                              "bench_seed": cfg.bench.seed, "n_routes": len(routes),
+                              "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
+                              "wall_time_s": {"eval": round(t_eval, 1)},
+                              "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
+    _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
+    keys = ("DS", "SR", "Eff", "Comfort", "CRoute", "Coll_per_km", "MA_mean")
+    print("[drif] " + "  ".join(f"{k}={metrics[k]:.2f}" for k in keys if metrics.get(k) is not None))
+    return metrics
+
+
+@hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
+def main(cfg: DictConfig):
+    try:
+        return run(cfg)
+    except (ConfigError, NotImplementedError) as e:
+        print(f"drif: error: {e}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+if __name__ == "__main__":
+    main()
