@@ -41,6 +41,15 @@ def agent_factory(kind: str):
     return table[kind]
 
 
+def validate(cfg: DictConfig) -> None:
+    """Refuse keys outside the schema (``+key=...`` overrides bypass compose-time checks)."""
+    from drif.config import DrifConfig
+    try:
+        OmegaConf.merge(OmegaConf.structured(DrifConfig), OmegaConf.to_container(cfg, resolve=False))
+    except Exception as e:  # noqa: BLE001
+        raise ConfigError(f"config does not match the schema: {str(e).splitlines()[0]}") from None
+
+
 def suite_for(cfg: DictConfig) -> list[dict]:
     from drif.sim.routes import make_suite, read_suite, smoke_suite
     if cfg.bench.suite_file:
@@ -87,6 +96,7 @@ def run(cfg: DictConfig) -> dict:
     from drif import scoring
     from drif.sim.routes import write_suite
 
+    validate(cfg)
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:

@@ -1,0 +1,64 @@
+"""Every config composes against the schema; typos fail at compose time; the CLI runs and resumes."""
+import glob
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException
+from omegaconf.errors import ConfigKeyError, ValidationError
+
+from drif.run import CONF_DIR, ConfigError, agent_factory, validate
+
+ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF_DIR, "ablation", "*.yaml")))
+
+
+def _compose(*overrides):
+    with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
+        return compose(config_name="config", overrides=list(overrides))
+
+
+@pytest.mark.parametrize("name", ABLATIONS)
+def test_every_ablation_composes(name):
+    cfg = _compose(f"+ablation={name}", "scale=smoke")
+    assert cfg.name == name
+    assert cfg.bench.n_routes == 14
+
+
+def test_default_is_drif_at_default_scale():
+    cfg = _compose()
+    assert cfg.name == "drif" and cfg.scale.name == "default" and cfg.bench.n_routes == 220
+
+
+@pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])
+def test_typos_fail_when_composed(bad):
+    with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
+        _compose(bad)
+
+
+def test_appended_unknown_keys_are_refused_before_running():
+    cfg = _compose("+foo=1")                   # '+' appends past the schema ...
+    with pytest.raises(ConfigError, match="foo"):
+        validate(cfg)                          # ... so run() checks again
+
+
+def test_unknown_agent_names_the_choices():
+    with pytest.raises(ConfigError, match="sanity_cruise"):
+        agent_factory("expertt")
+
+
+def test_cli_runs_writes_outputs_and_skips_a_finished_run(tmp_path):
+    cmd = [sys.executable, "-m", "drif.run", "+ablation=sanity_stop", "scale=smoke", "bench.n_routes=1",
+           "bench.scenarios=[HardBrake]", f"paths.results={tmp_path}", "bench.workers=1", "progress=false"]
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(CONF_DIR), "src"))
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    run_dir = tmp_path / "runs" / "sanity_stop" / "seed_0"
+    for f in ("route_records.json", "metrics.json", "routes.csv", "suite.json", "config.yaml", "run.json"):
+        assert (run_dir / f).exists(), f
+    records = json.loads((run_dir / "route_records.json").read_text())["_checkpoint"]["records"]
+    assert records[0]["route_id"].startswith("RouteScenario_") and records[0]["status"].startswith("Failed")
+    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert "skipping" in again.stdout

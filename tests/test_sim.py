@@ -1,0 +1,207 @@
+"""The benchmark: layouts, suites, scenario events, background traffic, determinism."""
+import copy
+
+import numpy as np
+import pytest
+
+from drif.agents.base import SanityCruise, SanityStop
+from drif.agents.expert import Expert
+from drif.control import Controller
+from drif.evaluate import evaluate, run_route
+from drif.scoring import ABILITIES, score_route
+from drif.sim import layouts as L
+from drif.sim.env import DrifEnv
+from drif.sim.routes import make_route, make_suite, smoke_suite
+from drif.sim.scenarios import SCENARIOS
+
+
+def route_of(scenario, k=0, seed=2024):
+    return [r for r in make_suite(seed, 220) if r["scenario"] == scenario][k]
+
+
+def drive(route, agent, until=None, hook=None):
+    """Run ``agent`` on ``route``; ``hook(env)`` is called after every tick."""
+    env = DrifEnv(config={"route": route})
+    agent.reset(route)
+    ctl = Controller()
+    obs, done = env.observe(), False
+    while not done and (until is None or env.t < until):
+        out = agent.act(obs, env.privileged() if agent.privileged else None)
+        obs, _, done, _, _ = env.step(ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed")))
+        if hook:
+            hook(env)
+    return env
+
+
+def types(env):
+    return [e["type"] for e in env.events]
+
+
+# ------------------------------------------------------------------ layouts and suites
+@pytest.mark.parametrize("name", sorted(L.BUILDERS))
+def test_layouts_build(name):
+    lay = L.build(name)
+    assert lay.paths and all(p.length > 100 for p in lay.paths.values())
+    assert len(lay.network.graph) > 0
+    if name in ("signalized", "priority"):
+        assert lay.conflicts("WS", "NS"), "crossing straights must conflict"
+        assert not lay.conflicts("WS", "WL"), "paths that only diverge do not conflict"
+        assert "junction" in lay.meta
+    if name == "roundabout":
+        assert any(lay.conflicts("E2", b) for b in lay.paths if b[0] != "E")
+
+
+def test_suite_is_deterministic_spread_and_disjoint_from_training():
+    a, b = make_suite(2024, 220), make_suite(2024, 220)
+    assert a == b and len(a) == 220
+    counts = {t: sum(r["scenario"] == t for r in a) for t in SCENARIOS}
+    assert min(counts.values()) >= 15
+    for ab in ABILITIES:
+        assert sum(ab in SCENARIOS[t].abilities for t in SCENARIOS) >= 2, ab
+    train = make_suite(2024, 440, split="train")
+    assert not {r["id"] for r in a} & {r["id"] for r in train}
+    assert make_suite(7, 220) != a
+    smoke = smoke_suite()
+    assert sorted(r["scenario"] for r in smoke) == sorted(SCENARIOS)
+
+
+def test_unknown_scenario_and_split_fail_clearly():
+    with pytest.raises(ValueError, match="unknown scenario"):
+        make_suite(1, 3, scenarios=["NoSuchThing"])
+    with pytest.raises(ValueError, match="unknown split"):
+        make_suite(1, 3, split="test")
+
+
+# ------------------------------------------------------------------ scenario events
+def test_lead_really_brakes_and_cruise_hits_it():
+    r = route_of("HardBrake")
+    seen = []
+    env = drive(r, SanityCruise(), until=r["params"]["t_trigger"] + 6,
+                hook=lambda e: seen.append(e.lead.action["acceleration"] if e.lead in e.traffic.actors else 0.0))
+    assert min(seen) <= -6.0
+    assert "collision" in types(env)
+
+
+def test_cut_in_really_cuts_in():
+    r = route_of("CutIn")
+    env = drive(r, Expert(), until=25)
+    p = env.layout.paths[r["ego"]["path"]]
+    _, lat = p.project(env.cutter.position[None])
+    assert env.cut_state == "cutting" and abs(lat[0]) < 0.6
+
+
+def _red_on_arrival(route):
+    from drif.sim.layouts import LightCycle
+    r = copy.deepcopy(route)
+    group = r["stop_lines"][0]["group"]
+    cyc = dict(r["layout_params"]["cycle"])
+    for off in np.arange(0, 60, 0.5):
+        c = LightCycle(**dict(cyc, offset=float(off)))
+        if all(c.state(group, t) == "red" for t in np.arange(0, 16, 0.5)):
+            r["layout_params"]["cycle"] = dict(cyc, offset=float(off))
+            return r
+    raise AssertionError("no offset gives a long red")
+
+
+def test_light_turns_red_and_a_runner_is_flagged():
+    r = _red_on_arrival(route_of("SignalizedJunction"))
+    r["ego"]["speed0"] = 11.0
+    env = drive(r, SanityCruise(), until=25)
+    assert "red_light" in types(env)
+    cyc = env.layout.cycle
+    states = {cyc.state(0, t) for t in np.arange(0, cyc.period, 0.5)}
+    assert states == {"green", "amber", "red"}
+
+
+def test_red_light_runner_crosses_on_red():
+    r = route_of("RedLightRunner")
+    crossed = []
+
+    def hook(env):
+        ru = env.runner
+        if ru and ru in env.traffic.actors and not crossed:
+            stop = env.layout.paths[ru.path_name].length and [sl for sl in env.layout.stop_lines if ru.path_name in sl.at][0]
+            if ru.s + ru.LENGTH / 2 > stop.at[ru.path_name]:
+                crossed.append(env.layout.cycle.state(stop.group, env.t))
+    drive(r, Expert(), until=40, hook=hook)
+    assert crossed == ["red"]
+
+
+def test_emergency_vehicle_arrives_and_cruise_fails_to_yield():
+    r = route_of("EmergencyVehicle")
+    gaps = []
+
+    def hook(env):
+        ev = [a for a in env.traffic.actors if a.flags["emergency"]]
+        if ev:
+            gaps.append(np.linalg.norm(ev[0].position - env.vehicle.position))
+    env = drive(r, SanityCruise(), hook=hook)
+    assert min(gaps) < 25.0          # it closes up to IDM following distance
+    assert "yield_emergency_vehicle" in types(env)
+
+
+def test_stop_sign_needs_a_full_stop():
+    r = route_of("StopSign")
+    env = drive(r, SanityCruise(), until=30)
+    assert "stop_sign" in types(env)
+    env = drive(r, Expert())
+    assert "stop_sign" not in types(env) and env.ended == "completed"
+
+
+def test_stopped_vehicle_stays_and_expert_overtakes():
+    r = route_of("StoppedVehicle")
+    env = drive(r, Expert())
+    parked = [a for a in env.traffic.actors if a.flags["parked"]]
+    assert parked and parked[0].speed == 0.0
+    assert env.ended == "completed" and "collision" not in types(env)
+
+
+@pytest.mark.parametrize("scenario", ["SignalizedJunction", "MinorRoadEntry", "RoundaboutYield"])
+def test_background_traffic_does_not_crash_into_itself(scenario):
+    env = drive(route_of(scenario, 1), SanityStop(), until=45)
+    assert env.bg_crashes == 0
+    assert env.traffic.actors, "traffic must keep flowing"
+
+
+# ------------------------------------------------------------------ agents and scoring
+def test_sanity_stop_scores_close_to_zero_and_expert_completes():
+    routes = [route_of(s) for s in ("OnRampMerge", "Construction", "HardBrake", "RoundaboutYield")]
+    stop = [score_route(l)["scores"]["score_composed"] for l in evaluate(routes, SanityStop, 1, False)]
+    assert max(stop) < 10.0
+    expert = [score_route(l) for l in evaluate(routes, Expert, 1, False)]
+    assert all(r["drif"]["success"] for r in expert), [r["status"] for r in expert]
+
+
+def _strip(log):
+    log = dict(log)
+    log.pop("duration_system")
+    return log
+
+
+def test_same_seed_same_records_whatever_the_worker_count():
+    routes = [route_of(s) for s in ("CutIn", "SignalizedJunction", "LaneDrop")]
+    one = evaluate(routes, Expert, workers=1, progress=False)
+    two = evaluate(routes, Expert, workers=2, progress=False)
+    assert [_strip(l) for l in one] == [_strip(l) for l in two]
+
+
+def test_a_route_that_raises_is_recorded_and_the_run_goes_on():
+    good = route_of("HardBrake")
+    bad = copy.deepcopy(good)
+    bad["index"] = good["index"] + 1
+    bad["ego"]["path"] = "NoSuchLane"
+    logs = evaluate([good, bad], SanityStop, workers=1, progress=False)
+    recs = [score_route(l) for l in logs]
+    assert recs[1]["status"] == "Failed - Simulation crashed"
+    assert "NoSuchLane" in logs[1]["error"]
+    assert recs[0]["status"] != "Failed - Simulation crashed"
+
+
+def test_controller_steers_toward_waypoints_and_tracks_speed():
+    c = Controller()
+    straight = np.stack([np.arange(1, 9) * 5.0, np.zeros(8)], 1)
+    a = c(straight, speed=5.0, target_speed=10.0)
+    assert a[0] > c(straight, speed=5.0, target_speed=5.0)[0] and abs(a[1]) < 1e-6
+    right = np.stack([np.arange(1, 9) * 5.0, np.arange(1, 9) * 1.5], 1)
+    assert c(right, speed=5.0)[1] > 0.1
+    assert c(np.zeros((8, 2)), speed=3.0, target_speed=0.0)[0] < -0.5     # brake hard to a stop
