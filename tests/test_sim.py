@@ -205,3 +205,22 @@ def test_controller_steers_toward_waypoints_and_tracks_speed():
     right = np.stack([np.arange(1, 9) * 5.0, np.arange(1, 9) * 1.5], 1)
     assert c(right, speed=5.0)[1] > 0.1
     assert c(np.zeros((8, 2)), speed=3.0, target_speed=0.0)[0] < -0.5     # brake hard to a stop
+
+
+def test_registered_gymnasium_environments():
+    import gymnasium as gym
+    import drif.sim  # noqa: F401  registers the ids
+    env = gym.make("drif/HardBrake-v0")
+    obs, _ = env.reset()
+    assert set(obs) == {"ego_state", "command", "nav_point"}
+    obs, _, term, trunc, info = env.step(env.action_space.sample())
+    assert obs["ego_state"].shape == (3,) and "events" in info
+    r = route_of("StopSign")
+    env = gym.make("drif/route-v0", config={"route": r})
+    env.reset()
+    assert env.unwrapped.route["scenario"] == "StopSign"
+
+
+def test_routes_are_150_to_400_m():
+    lengths = [sum(s1 - s0 for _, s0, s1 in r["reference"]) for r in make_suite(2024, 220)]
+    assert 150 <= min(lengths) and max(lengths) <= 400, (min(lengths), max(lengths))

@@ -369,6 +369,24 @@ class DrifEnv(AbstractEnv):
         return self.observe(), {"events": self.events}
 
 
+def _default_route(scenario: str) -> dict:
+    from drif.sim.routes import make_suite
+    return make_suite(0, 1, split="train", scenarios=[scenario])[0]
+
+
+def make_scenario_env(scenario: str, route: dict | None = None, **kw) -> DrifEnv:
+    """``gym.make("drif/<Scenario>-v0")``: a training route of that type unless ``route`` is given."""
+    cfg = dict(kw.pop("config", {}) or {})
+    cfg["route"] = route or cfg.get("route") or _default_route(scenario)
+    return DrifEnv(config=cfg, **kw)
+
+
 def register() -> None:
+    """Gymnasium ids: ``drif/route-v0`` (pass ``config={"route": ...}``) and ``drif/<Scenario>-v0``."""
+    from drif.sim.scenarios import SCENARIOS
     if "drif/route-v0" not in gym.registry:
         gym.register(id="drif/route-v0", entry_point="drif.sim.env:DrifEnv")
+    for name in SCENARIOS:
+        if f"drif/{name}-v0" not in gym.registry:
+            gym.register(id=f"drif/{name}-v0", entry_point="drif.sim.env:make_scenario_env",
+                         kwargs={"scenario": name})

@@ -117,7 +117,7 @@ class LaneDrop(Scenario):
     def sample(self, rng):
         drop = U(rng, 220, 300)
         spec = highway_spec(3, 2, 20.0, drop - 60, drop_at=drop, **curve(rng))
-        spec["reference"] = [["L2", 20.0, drop - 50.0], ["L1", drop - 50.0, drop + 130.0]]
+        spec["reference"] = [["L2", 20.0, drop - 50.0], ["L1", drop - 50.0, drop + 110.0]]
         spec["goal_paths"] = ["L0", "L1"]
         spec["ego"]["speed0"] = U(rng, 13, 17)
         spec["params"] = dict(gap=[U(rng, 18, 24), U(rng, 30, 45)], v=[U(rng, 12, 15), U(rng, 16, 19)])
@@ -137,7 +137,7 @@ class HighwayExit(Scenario):
         return dict(layout_params=dict(n_lanes=3, exit_x=ex),
                     params=dict(gap=[U(rng, 20, 26), U(rng, 35, 50)], v=[U(rng, 13, 16), U(rng, 17, 20)]),
                     ego=dict(path="L0", s0=20.0, speed0=U(rng, 15, 19)),
-                    reference=[["X", 20.0, ex + 110.0]], corridor=["L0", "L1", "L2", "X"],
+                    reference=[["X", 20.0, ex + 80.0]], corridor=["L0", "L1", "L2", "X"],
                     goal_paths=["X"], ego_path_for_traffic=None, ego_path_offset=0.0, stop_lines=[],
                     commands=[], scenario_window=None,
                     lane_limits={"L0": ex - 40.0, "L1": ex - 20.0, "L2": ex})
