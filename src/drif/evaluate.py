@@ -6,6 +6,7 @@ the number of workers or on the order routes finish in. A route that raises is r
 """
 from __future__ import annotations
 
+import functools
 import multiprocessing as mp
 import os
 import time
@@ -20,8 +21,11 @@ from drif.control import Controller
 AgentFactory = Callable[[], "object"]
 
 
-def run_route(route: dict, make_agent: AgentFactory, record_frames: bool = False) -> dict:
-    """Drive one route with a fresh agent; returns the route log (see drif.scoring)."""
+def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = None) -> dict:
+    """Drive one route with a fresh agent; returns the route log (see drif.scoring).
+
+    ``on_tick(env, obs, out)``, if given, is called before every step with the observation and
+    the agent's output (data collection records frames this way)."""
     from drif.sim.env import DrifEnv
     t0 = time.time()
     env = None
@@ -34,6 +38,8 @@ def run_route(route: dict, make_agent: AgentFactory, record_frames: bool = False
         done = False
         while not done:
             out = agent.act(obs, env.privileged() if agent.privileged else None)
+            if on_tick is not None:
+                on_tick(env, obs, out)
             action = ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed"))
             obs, _, done, _, _ = env.step(action)
         log = env.route_log()
@@ -57,41 +63,51 @@ def crashed_log(route: dict, err: str) -> dict:
             "bg_crashes": 0}
 
 
-_FACTORY: AgentFactory | None = None
+_FN = None
 
 
-def _init(factory):
-    global _FACTORY
-    _FACTORY = factory
+def _init(fn):
+    global _FN
+    _FN = fn
     import torch
     torch.set_num_threads(1)
 
 
-def _work(route):
-    return run_route(route, _FACTORY)
+def _call(item):
+    return _FN(item)
+
+
+def parallel_map(fn, items: list, workers: int = 0, progress: bool = True, desc: str = "", unit: str = "it") -> list:
+    """``[fn(x) for x in items]`` over worker processes (spawned; ``fn`` must be picklable),
+    with a progress bar; results in input order. ``workers`` 0 = all cores."""
+    workers = workers or os.cpu_count() or 1
+    workers = max(1, min(workers, len(items)))
+    bar = tqdm(total=len(items), desc=desc, disable=not progress, unit=unit)
+    out = [None] * len(items)
+    if workers == 1:
+        _init(fn)
+        for k, x in enumerate(items):
+            out[k] = _call(x)
+            bar.update()
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(workers, initializer=_init, initargs=(fn,)) as pool:
+            for k, res in pool.imap_unordered(_indexed, list(enumerate(items))):
+                out[k] = res
+                bar.update()
+    bar.close()
+    return out
+
+
+def _indexed(kx):
+    k, x = kx
+    return k, _call(x)
 
 
 def evaluate(routes: list[dict], make_agent: AgentFactory, workers: int = 0,
              progress: bool = True, desc: str = "routes") -> list[dict]:
     """Run every route; returns the logs in suite order. ``workers`` 0 = all cores."""
-    workers = workers or os.cpu_count() or 1
-    workers = max(1, min(workers, len(routes)))
-    bar = tqdm(total=len(routes), desc=desc, disable=not progress, unit="route")
-    logs: list[dict] = []
-    if workers == 1:
-        _init(make_agent)
-        for r in routes:
-            logs.append(_work(r))
-            bar.update()
-    else:
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(workers, initializer=_init, initargs=(make_agent,)) as pool:
-            for log in pool.imap_unordered(_work, routes):
-                logs.append(log)
-                bar.update()
-    bar.close()
-    logs.sort(key=lambda l: l["index"])
-    return logs
+    return parallel_map(functools.partial(run_route, make_agent=make_agent), routes, workers, progress, desc, "route")
 
 
 def evaluate_to(out_dir: str, routes: list[dict], make_agent: AgentFactory, workers: int = 0,

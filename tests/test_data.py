@@ -1,0 +1,97 @@
+"""Training data: sensor leakage, static map, shards (manifest, corruption, determinism), frames."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from drif.collect import CollectConfig, ShardError, collect, dataset_id, load_shard, read_manifest
+from drif.dataset import FrameConfig, ShardDataset
+from drif.labels import MapRaster
+from drif.sensor import GridConfig, SensorConfig, features, scan
+from drif.sim import layouts as L
+from drif.sim.geometry import box_corners
+
+
+def _features(boxes, seed=0):
+    grid, cfg = GridConfig(), SensorConfig(frames=1)
+    lay = L.build("highway")
+    static = MapRaster(lay).sample(grid, (100.0, 3.6, 0.0))
+    sweep = scan((100.0, 3.6, 0.0), boxes, cfg, np.random.default_rng(seed))
+    return features(grid, cfg, (100.0, 3.6, 0.0), sweep, [], MapRaster.sensor_maps(static), [], boxes,
+                    np.random.default_rng(seed + 1))
+
+
+def test_hidden_objects_do_not_leak_into_the_sensor():
+    occluder = box_corners(np.array([[115.0, 3.6]]), np.array([0.0]), np.array([12.0]), np.array([3.0]))
+    hidden = lambda y: box_corners(np.array([[135.0, y]]), np.array([0.0]), np.array([5.0]), np.array([2.0]))  # noqa: E731
+    a = _features(np.concatenate([occluder, hidden(3.6)]))
+    b = _features(np.concatenate([occluder, hidden(3.9)]))          # moved, still in the shadow
+    assert np.array_equal(a, b)
+    c = _features(np.concatenate([occluder, hidden(12.0)]))         # moved into view
+    assert not np.array_equal(a, c)
+
+
+def test_static_map_has_road_structure_and_no_objects():
+    grid = GridConfig()
+    lay = L.build("highway", n_lanes=3)
+    m = MapRaster(lay).sample(grid, (100.0, 3.6, 0.0))
+    counts = np.bincount(m.ravel(), minlength=5)
+    assert all(counts[k] > 0 for k in range(5)), counts
+    assert m.shape == grid.shape
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = str(tmp_path_factory.mktemp("data"))
+    cfg = CollectConfig(n_routes=2, stride=5, routes_per_shard=1, workers=1)
+    man = collect(cfg, root, progress=False)
+    return root, cfg, man
+
+
+def test_manifest_lists_shards_with_checksums(tiny):
+    root, cfg, man = tiny
+    d = os.path.join(root, dataset_id(cfg))
+    assert man == read_manifest(d)
+    assert len(man["shards"]) == 2 and man["n_frames"] == sum(s["n_frames"] for s in man["shards"]) > 20
+    assert man["config_hash"] == dataset_id(cfg) and man["frames_per_s"] > 0
+    for s in man["shards"]:
+        assert load_shard(d, s)["ranges"].shape[1] == cfg.n_rays
+
+
+def test_corrupt_or_missing_shards_are_named(tiny, tmp_path):
+    root, cfg, man = tiny
+    src = os.path.join(root, dataset_id(cfg))
+    d = tmp_path / "copy"
+    d.mkdir()
+    for f in os.listdir(src):
+        (d / f).write_bytes(open(os.path.join(src, f), "rb").read())
+    raw = bytearray((d / "shard_0001.npz").read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    (d / "shard_0001.npz").write_bytes(bytes(raw))
+    with pytest.raises(ShardError, match="shard_0001.npz is corrupt"):
+        ShardDataset(str(d))
+    (d / "shard_0001.npz").unlink()
+    with pytest.raises(ShardError, match="shard_0001.npz is missing"):
+        ShardDataset(str(d))
+    with pytest.raises(ShardError, match="manifest.json not found"):
+        ShardDataset(str(tmp_path))
+
+
+def test_same_seed_same_shards_bit_for_bit(tiny, tmp_path):
+    root, cfg, man = tiny
+    again = collect(CollectConfig(n_routes=2, stride=5, routes_per_shard=1, workers=2), str(tmp_path), progress=False)
+    assert [s["sha256"] for s in again["shards"]] == [s["sha256"] for s in man["shards"]]
+
+
+def test_frames_have_inputs_and_targets(tiny):
+    root, cfg, man = tiny
+    ds = ShardDataset(os.path.join(root, dataset_id(cfg)), FrameConfig())
+    x = ds[len(ds) // 2]
+    assert x["bev"].shape == (10, 160, 96) and x["ego"].shape == (11,)
+    assert x["waypoints"].shape == (8, 2) and x["waypoints"][-1, 0] > x["waypoints"][0, 0]
+    assert x["static"].shape == (160, 96) and x["aux"]["semantic"].shape == (160, 96)
+    assert x["aux"]["range"].shape == (360,) and x["aux"]["heatmap"].max() > 0.9
+    r = x["risk"]
+    assert r["pairs"].shape == (1000, 2) and r["points"].shape == (300, 2)
+    assert np.array_equal(ds[len(ds) // 2]["bev"], x["bev"])          # deterministic
