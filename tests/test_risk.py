@@ -88,7 +88,7 @@ def test_generator_outputs_and_sampling_mix():
     assert out["points"].shape == (300, 2) and out["phi"].shape == (300, 3)
     assert out["pairs"].shape == (1000, 2) and set(np.unique(out["labels"])) <= {-1, 0, 1}
     assert (out["pairs"][:, 0] != out["pairs"][:, 1]).all()
-    assert (out["sources"] == 4).sum() == 150           # half uniform over reachable lanes
+    assert (out["sources"] == 4).sum() >= 150           # half uniform over reachable lanes (+ off-grid guided)
     assert len(np.unique(out["classes"])) >= 3
     again = risk_labels(ego, agents, np.array([[5.0, 2.0]] * 2), lanes, cfg=CFG, rng=np.random.default_rng(0))
     assert np.array_equal(again["labels"], out["labels"])

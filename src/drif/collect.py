@@ -41,12 +41,15 @@ class CollectConfig:
     routes_per_shard: int = 8
     n_rays: int = 360
     max_range: float = 70.0
+    scenarios: tuple | None = None   # restrict to these scenario types (None: all)
     workers: int = 0
 
 
 def dataset_id(cfg: CollectConfig) -> str:
     c = dataclasses.asdict(cfg)
     c.pop("workers")
+    if c["scenarios"] is None:
+        c.pop("scenarios")
     c["version"] = DATA_VERSION
     return hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
 
@@ -155,7 +158,8 @@ def collect(cfg: CollectConfig, root: str, progress: bool = True) -> dict:
         with open(man_path) as f:
             return json.load(f)
     os.makedirs(out, exist_ok=True)
-    routes = make_suite(cfg.seed, cfg.n_routes, split="train")
+    routes = make_suite(cfg.seed, cfg.n_routes, split="train",
+                        scenarios=list(cfg.scenarios) if cfg.scenarios else None)
     t0 = time.time()
     items = parallel_map(functools.partial(collect_route, cfg=cfg), routes, cfg.workers, progress,
                          "collect", "route")
@@ -210,3 +214,21 @@ def read_manifest(root: str) -> dict:
         raise ShardError(f"{path} not found: {root} is not a complete dataset (collect it first)")
     with open(path) as f:
         return json.load(f)
+
+
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m drif.collect",
+                                 description="Collect expert data on the training route set.")
+    ap.add_argument("--routes", type=int, default=CollectConfig.n_routes)
+    ap.add_argument("--seed", type=int, default=CollectConfig.seed)
+    ap.add_argument("--stride", type=int, default=CollectConfig.stride)
+    ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--out", default="cache/datasets")
+    a = ap.parse_args(argv)
+    man = collect(CollectConfig(seed=a.seed, n_routes=a.routes, stride=a.stride, workers=a.workers), a.out)
+    print(json.dumps({k: man[k] for k in ("id", "n_frames", "wall_time_s", "frames_per_s")}))
+
+
+if __name__ == "__main__":
+    main()

@@ -176,9 +176,14 @@ def sample_candidates(ego_future, agent_futures, lanes, cfg: RiskConfig, rng) ->
     pts.append(on_lanes(m - n_g))
     src += [4] * (m - n_g)
     p = np.concatenate(pts)
+    src = np.asarray(src, np.int64)
+    out = (p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0) | (p[:, 1] > y1)
+    if out.any():                       # guided points off the grid: uniform lane points instead
+        p[out] = on_lanes(int(out.sum()))
+        src[out] = 4
     p[:, 0] = np.clip(p[:, 0], x0, x1)
     p[:, 1] = np.clip(p[:, 1], y0, y1)
-    return p, np.asarray(src, np.int64)
+    return p, src
 
 
 def sample_pairs(cls: np.ndarray, src: np.ndarray, n_pairs: int, rng, tries: int = 8) -> np.ndarray:
