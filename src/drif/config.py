@@ -6,7 +6,7 @@ its defaults, so an unknown key or a wrong type fails when the config is compose
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
@@ -23,6 +23,92 @@ class PathsConfig:
 class ScaleConfig:
     name: str = "default"
     eval_routes: int = 220            # routes of the evaluation suite (smoke: one per scenario type)
+    train_routes: int = 220           # training routes the expert drives for data
+    stage1_epochs: int = 4
+    stage2_epochs: int = 6
+    batch_size: int = 32
+
+
+@dataclass
+class GridCfg:
+    x_min: float = -16.0
+    x_max: float = 64.0
+    y_min: float = -24.0
+    y_max: float = 24.0
+    res: float = 1.0
+
+
+@dataclass
+class DataConfig:
+    train_routes: int = "${scale.train_routes}"  # type: ignore[assignment]
+    stride: int = 2                   # log every 2nd tick (5 Hz)
+    frames: int = 4                   # 1 or 4 LiDAR sweeps in the input
+    risk_sources: List[str] = field(default_factory=lambda: ["R1", "R2", "R3"])
+    grid: GridCfg = field(default_factory=GridCfg)
+    val_fraction: float = 0.1
+    workers: int = 0
+
+
+@dataclass
+class EncoderConfig:
+    kind: str = "small_cnn"           # small_cnn | resnet
+    width: int = 32
+
+
+@dataclass
+class AuxHeadConfig:
+    n_rays: int = 360
+
+
+@dataclass
+class StaticHeadConfig:
+    classes: int = 5
+
+
+@dataclass
+class RiskHeadConfig:
+    supervision: str = "relative"     # relative (pairwise hinge) | absolute (regression ablation)
+    gamma: float = 1.0
+
+
+@dataclass
+class PlanHeadConfig:
+    n_waypoints: int = 8
+
+
+@dataclass
+class HeadsConfig:
+    """A head exists when its entry is present; set it to null to remove it."""
+    aux: Optional[AuxHeadConfig] = field(default_factory=AuxHeadConfig)
+    static: Optional[StaticHeadConfig] = field(default_factory=StaticHeadConfig)
+    risk: Optional[RiskHeadConfig] = field(default_factory=RiskHeadConfig)
+    plan: PlanHeadConfig = field(default_factory=PlanHeadConfig)
+
+
+@dataclass
+class ModelConfig:
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    heads: HeadsConfig = field(default_factory=HeadsConfig)
+
+
+@dataclass
+class StageConfig:
+    epochs: int = 4
+    lr: float = 3e-4
+    batch_size: int = 32
+    weight_decay: float = 0.01
+
+
+@dataclass
+class TrainConfig:
+    stage1: StageConfig = field(default_factory=lambda: StageConfig(epochs="${scale.stage1_epochs}",  # type: ignore
+                                                                     batch_size="${scale.batch_size}"))  # type: ignore
+    stage2: StageConfig = field(default_factory=lambda: StageConfig(epochs="${scale.stage2_epochs}",  # type: ignore
+                                                                     batch_size="${scale.batch_size}"))  # type: ignore
+    stage2_aux: bool = False          # keep the auxiliary losses in stage 2
+    init_from: str = "stage1"         # stage 2 starts from: stage1 | scratch | resume | <checkpoint path>
+    device: str = "auto"
+    loss_weights: Dict[str, float] = field(default_factory=lambda: {"plan": 1.0, "aux": 1.0, "map": 1.0, "risk": 1.0})
 
 
 @dataclass
@@ -49,6 +135,9 @@ class DrifConfig:
     scale: ScaleConfig = field(default_factory=ScaleConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
 
 
 def register() -> None:

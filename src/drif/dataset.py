@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -177,3 +178,134 @@ class ShardDataset:
     def __getitem__(self, k: int) -> dict:
         s, r, i = self.index[k]
         return build_frame(self._routes[s][r], i, self.cfg)
+
+
+# ============================================================ the label cache (training arrays)
+MAX_AGENTS = 24
+CACHE_FIELDS = ("bev", "ego", "waypoints", "waypoints_valid", "target_speed", "static", "semantic", "range",
+                "agents", "risk_points", "risk_pairs", "risk_labels", "risk_scalar")
+
+
+def _frame_arrays(item) -> dict:
+    """build_frame output -> the compact arrays stored in the cache (one frame)."""
+    x = item
+    ag = np.zeros((MAX_AGENTS, 8), np.float32)
+    return {
+        "bev": np.packbits(x["bev"] > 0.5, axis=-1), "ego": x["ego"], "waypoints": x["waypoints"],
+        "waypoints_valid": x["waypoints_valid"], "target_speed": np.float32(x["target_speed"]),
+        "static": x["static"].astype(np.uint8), "semantic": x["aux"]["semantic"].astype(np.uint8),
+        "range": x["aux"]["range"].astype(np.float16), "agents": ag,
+        "risk_points": x["risk"]["points"].astype(np.float32), "risk_pairs": x["risk"]["pairs"].astype(np.int16),
+        "risk_labels": x["risk"]["labels"].astype(np.int8), "risk_scalar": x["risk"]["scalar"].astype(np.float32),
+    }
+
+
+def _build_route_cache(args):
+    root, cfg, s, r = args
+    ds = _SHARD_CACHE.get(root)
+    if ds is None:
+        ds = _SHARD_CACHE[root] = ShardDataset(root, cfg)
+    fr = ds.route_frames(s, r)
+    rows = []
+    for i in range(fr.n):
+        x = build_frame(fr, i, cfg)
+        a = _frame_arrays(x)
+        pose = tuple(fr.ego[i])
+        cur = fr.agents[i][:MAX_AGENTS]
+        if len(cur):
+            c = to_ego(cur[:, 1:3], pose)
+            yaw = cur[:, 3] - pose[2]
+            cs, sn = np.cos(pose[2]), np.sin(pose[2])
+            vx = cur[:, 6] * cs + cur[:, 7] * sn
+            vy = -cur[:, 6] * sn + cur[:, 7] * cs
+            a["agents"][:len(cur)] = np.stack([np.ones(len(cur)), c[:, 0], c[:, 1], yaw, cur[:, 4], cur[:, 5], vx, vy], 1)
+        rows.append(a)
+    return rows
+
+
+_SHARD_CACHE: dict = {}
+
+
+def cache_id(dataset: str, cfg: FrameConfig) -> str:
+    import hashlib
+    blob = json.dumps({"dataset": os.path.basename(os.path.normpath(dataset)), "frame": dataclasses.asdict(cfg)},
+                      sort_keys=True, default=str)
+    return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+def build_label_cache(dataset: str, cfg: FrameConfig, root: str, workers: int = 0, progress: bool = True) -> str:
+    """Build every frame's features and targets once into ``root/<id>/*.npy``; returns the folder.
+    Keyed by the dataset id and the frame config, so a changed grid or risk source is a new cache."""
+    from drif.evaluate import parallel_map
+    out = os.path.join(root, cache_id(dataset, cfg))
+    if os.path.exists(os.path.join(out, "index.json")):
+        return out
+    probe = ShardDataset(dataset, cfg)
+    jobs = [(dataset, cfg, s, r) for s in range(len(probe.manifest["shards"])) for r in range(len(probe._routes[s]))]
+    per_route = parallel_map(_build_route_cache, jobs, workers, progress, "labels", "route")
+    rows = [a for route in per_route for a in route]
+    os.makedirs(out, exist_ok=True)
+    for k in CACHE_FIELDS:
+        arr = np.stack([r[k] for r in rows])
+        tmp = os.path.join(out, f"{k}.tmp.npy")
+        np.save(tmp, arr)
+        os.replace(tmp, os.path.join(out, f"{k}.npy"))
+    meta = {"n": len(rows), "dataset": dataset, "bev_channels": int(probe[0]["bev"].shape[0]),
+            "grid": dataclasses.asdict(cfg.grid), "routes": [len(r) for r in per_route]}
+    tmp = os.path.join(out, "index.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(meta, f)
+    os.replace(tmp, os.path.join(out, "index.json"))
+    return out
+
+
+def render_aux(agents: np.ndarray, grid: GridConfig) -> tuple[np.ndarray, np.ndarray]:
+    """CenterNet heatmap (H, W) and box regression (6, H, W) from ego-frame agent rows."""
+    h, w = grid.shape
+    heat = np.zeros((h, w), np.float32)
+    reg = np.zeros((6, h, w), np.float32)
+    live = agents[agents[:, 0] > 0]
+    if len(live):
+        r, c, ok = grid.index(live[:, 1:3])
+        xs = grid.x_max - (np.arange(h) + 0.5) * grid.res
+        ys = grid.y_min + (np.arange(w) + 0.5) * grid.res
+        for k in np.flatnonzero(ok):
+            sig = max(1.0, 0.25 * live[k, 4] / grid.res) * grid.res
+            gx = np.exp(-((xs - live[k, 1]) ** 2) / (2 * sig * sig))
+            gy = np.exp(-((ys - live[k, 2]) ** 2) / (2 * sig * sig))
+            heat = np.maximum(heat, gx[:, None] * gy[None])
+            heat[r[k], c[k]] = 1.0
+            reg[:, r[k], c[k]] = (live[k, 4], live[k, 5], np.sin(live[k, 3]), np.cos(live[k, 3]), live[k, 6], live[k, 7])
+    return heat, reg
+
+
+class CachedFrames:
+    """Training frames from a label cache (memory-mapped). Items are dicts of numpy arrays."""
+
+    def __init__(self, folder: str, indices=None):
+        with open(os.path.join(folder, "index.json")) as f:
+            self.meta = json.load(f)
+        self.a = {k: np.load(os.path.join(folder, f"{k}.npy"), mmap_mode="r") for k in CACHE_FIELDS}
+        self.grid = GridConfig(**self.meta["grid"])
+        self.idx = np.arange(self.meta["n"]) if indices is None else np.asarray(indices)
+        self.c = self.meta["bev_channels"]
+
+    def __len__(self):
+        return len(self.idx)
+
+    def __getitem__(self, k):
+        i = int(self.idx[k])
+        w = self.grid.shape[1]
+        bev = np.unpackbits(self.a["bev"][i], axis=-1, count=w).astype(np.float32)
+        heat, reg = render_aux(np.asarray(self.a["agents"][i]), self.grid)
+        return {
+            "bev": bev, "ego": np.asarray(self.a["ego"][i]), "waypoints": np.asarray(self.a["waypoints"][i]),
+            "waypoints_valid": np.asarray(self.a["waypoints_valid"][i]),
+            "target_speed": np.float32(self.a["target_speed"][i]),
+            "static": np.asarray(self.a["static"][i]).astype(np.int64),
+            "aux": {"heatmap": heat, "boxes": reg, "semantic": np.asarray(self.a["semantic"][i]).astype(np.int64),
+                    "range": np.asarray(self.a["range"][i]).astype(np.float32)},
+            "risk_points": np.asarray(self.a["risk_points"][i]), "risk_pairs": np.asarray(self.a["risk_pairs"][i]).astype(np.int64),
+            "risk_labels": np.asarray(self.a["risk_labels"][i]).astype(np.int64),
+            "risk_scalar": np.asarray(self.a["risk_scalar"][i]),
+        }

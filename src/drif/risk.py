@@ -68,15 +68,28 @@ CLASS_NAMES = ("none", "R3", "R2", "R1")
 
 
 def _kernel(pts, poses, sizes, speeds, cfg: RiskConfig):
-    """Field strength of boxes at ``poses`` (..., 3) with sizes (..., 2) at points (M, 2) -> (M, ...)."""
-    d = pts.reshape((-1,) + (1,) * (poses.ndim - 1) + (2,)) - poses[..., :2]
+    """Field strength of boxes at ``poses`` (..., 3) with sizes (..., 2) at points (M, 2) -> (M, ...).
+    Computed in float32 with in-place operations (it is the generator's hot loop)."""
+    f = np.float32
+    poses, sizes, speeds = poses.astype(f), sizes.astype(f), np.asarray(speeds, f)
+    shape = (-1,) + (1,) * (poses.ndim - 1)
+    dx = pts[:, 0].astype(f).reshape(shape) - poses[..., 0]
+    dy = pts[:, 1].astype(f).reshape(shape) - poses[..., 1]
     c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
-    lon = d[..., 0] * c + d[..., 1] * s
-    lat = -d[..., 0] * s + d[..., 1] * c
-    half_l = sizes[..., 0] / 2 + cfg.margin
-    sig_lon = np.where(lon > 0, half_l + cfg.k_v * speeds, half_l)
-    sig_lat = sizes[..., 1] / 2 + cfg.margin
-    return np.exp(-0.5 * ((lon / sig_lon) ** 2 + (lat / sig_lat) ** 2))
+    lon = dx * c
+    lon += dy * s
+    lat = dy * c
+    lat -= dx * s
+    half_l = sizes[..., 0] / 2 + f(cfg.margin)
+    inv_lon = np.where(lon > 0, 1.0 / (half_l + f(cfg.k_v) * speeds), 1.0 / half_l).astype(f)
+    inv_lat = 1.0 / (sizes[..., 1] / 2 + f(cfg.margin))
+    lon *= inv_lon
+    lat *= inv_lat
+    lon *= lon
+    lat *= lat
+    lon += lat
+    lon *= f(-0.5)
+    return np.exp(lon, out=lon)
 
 
 def _speeds(traj: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -99,7 +112,8 @@ def signatures(ego_future, agent_futures, agent_sizes, points, cfg: RiskConfig) 
     K = _kernel(pts, A, sizes, _speeds(A, t), cfg)                        # M, N, T
     s1 = (E[:, None, :] * K).max(axis=(1, 2))
     w = np.exp(-np.abs(t[:, None] - t[None, :]) / cfg.tau_c)              # T, T'
-    s2 = (E[:, None, :, None] * K[:, :, None, :] * w).max(axis=(1, 2, 3))
+    ew = (E[:, :, None] * w[None]).max(axis=1)                             # M, T': max_t E(x,t) w(t,t')
+    s2 = (K * ew[:, None, :]).max(axis=(1, 2))
     s3 = (K * np.exp(-t / cfg.tau_o)).max(axis=(1, 2))
     return np.stack([s1, s2, s3], axis=1)
 

@@ -1,0 +1,103 @@
+"""The DRiF model: a shared BEV encoder conditioned on ego state, route command and navigation
+point, and four heads, each built only when its config is present.
+
+    F_t = Phi(o_t, s_t, c_t, p_t)          encoder (small CNN or ResNet-style) + FiLM conditioning
+    aux    (stage 1): CenterNet heatmap + boxes, BEV semantics, range per ray
+    static: K-class map logits M_hat (H x W)
+    risk:   scalar map R_hat_dyn (H x W)
+    plan:   T waypoints (+ target speed)
+"""
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+
+def _conv(cin, cout, stride=1):
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class Block(nn.Module):
+    """ResNet basic block."""
+
+    def __init__(self, cin, cout, stride=1):
+        super().__init__()
+        self.c1 = nn.Conv2d(cin, cout, 3, stride, 1, bias=False)
+        self.b1 = nn.BatchNorm2d(cout)
+        self.c2 = nn.Conv2d(cout, cout, 3, 1, 1, bias=False)
+        self.b2 = nn.BatchNorm2d(cout)
+        self.skip = None if (cin == cout and stride == 1) else nn.Sequential(
+            nn.Conv2d(cin, cout, 1, stride, bias=False), nn.BatchNorm2d(cout))
+
+    def forward(self, x):
+        y = F.relu(self.b1(self.c1(x)))
+        y = self.b2(self.c2(y))
+        return F.relu(y + (x if self.skip is None else self.skip(x)))
+
+
+class Encoder(nn.Module):
+    """BEV grid (B, C, H, W) + ego vector (B, E) -> F_t (B, D, H/4, W/4)."""
+
+    def __init__(self, in_ch: int, ego_dim: int, kind: str = "small_cnn", width: int = 32):
+        super().__init__()
+        w = width
+        if kind == "small_cnn":
+            self.body = nn.Sequential(_conv(in_ch, w, 2), _conv(w, 2 * w, 2), _conv(2 * w, 2 * w), _conv(2 * w, 2 * w))
+        elif kind == "resnet":
+            self.body = nn.Sequential(_conv(in_ch, w, 2), Block(w, w), Block(w, 2 * w, 2), Block(2 * w, 2 * w),
+                                      Block(2 * w, 2 * w))
+        else:
+            raise ValueError(f"unknown encoder kind {kind!r}; use small_cnn or resnet")
+        self.dim = 2 * w
+        self.film = nn.Sequential(nn.Linear(ego_dim, 64), nn.ReLU(inplace=True), nn.Linear(64, 2 * self.dim))
+
+    def forward(self, bev, ego):
+        f = self.body(bev)
+        g, b = self.film(ego).chunk(2, dim=1)
+        return f * (1 + g[..., None, None]) + b[..., None, None]
+
+
+class DenseHead(nn.Module):
+    """F_t -> full-resolution map with ``out`` channels."""
+
+    def __init__(self, dim: int, out: int, hidden: int = 32):
+        super().__init__()
+        self.pre = _conv(dim, hidden)
+        self.post = nn.Conv2d(hidden, out, 3, 1, 1)
+
+    def forward(self, f, size):
+        return self.post(F.interpolate(self.pre(f), size=size, mode="bilinear", align_corners=False))
+
+
+class DRiFModel(nn.Module):
+    def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360):
+        super().__init__()
+        self.enc = Encoder(in_ch, ego_dim, encoder.get("kind", "small_cnn"), encoder.get("width", 32))
+        d = self.enc.dim
+        self.heads = set(k for k, v in heads.items() if v is not None)
+        if "aux" in self.heads:
+            self.aux_dense = DenseHead(d, 1 + 6 + 4)          # heatmap, boxes(6), semantic(4)
+            self.aux_range = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten(), nn.Linear(16 * d, n_rays))
+        if "static" in self.heads:
+            self.static = DenseHead(d, heads["static"].get("classes", 5))
+        if "risk" in self.heads:
+            self.risk = DenseHead(d, 1)
+        t = heads["plan"].get("n_waypoints", 8)
+        self.n_wp = t
+        self.plan = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten())
+        self.plan_mlp = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True), nn.Linear(256, 2 * t + 1))
+
+    def forward(self, bev, ego, with_aux: bool = True):
+        size = bev.shape[-2:]
+        f = self.enc(bev, ego)
+        p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
+        out = {"waypoints": p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), "target_speed": p[:, -1]}
+        if "static" in self.heads:
+            out["static"] = self.static(f, size)
+        if "risk" in self.heads:
+            out["risk"] = self.risk(f, size)[:, 0]
+        if "aux" in self.heads and with_aux:
+            a = self.aux_dense(f, size)
+            out["aux"] = {"heatmap": a[:, 0], "boxes": a[:, 1:7], "semantic": a[:, 7:11], "range": self.aux_range(f)}
+        return out

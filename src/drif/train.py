@@ -1,0 +1,216 @@
+"""Two-stage training (nanoGPT style: one file, top to bottom).
+
+    stage 1:  L = lambda_aux L_aux                                   (auxiliary perception)
+    stage 2:  L = L_plan + lambda_map L_map + lambda_risk L_risk     (+ lambda_aux L_aux if stage2_aux)
+
+``init_from``: ``scratch`` (fresh weights), ``stage1`` (stage 2 warm-starts from the cached
+stage-1 checkpoint), ``resume`` (continue this run's own checkpoint; refused if the config
+changed), or a path to a checkpoint to warm-start from. A checkpoint is written after every
+epoch into a folder that also holds the config; resuming replays the data order and RNG
+state, so on CPU a resumed run ends with the same weights as an uninterrupted one.
+Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
+data-parallel (DistributedDataParallel).
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import time
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from drif.losses import compute_losses, sample_map
+
+
+# ------------------------------------------------------------------------------- helpers
+def to_torch(batch: list[dict], device) -> dict:
+    def stack(xs):
+        if isinstance(xs[0], dict):
+            return {k: stack([x[k] for x in xs]) for k in xs[0]}
+        return torch.as_tensor(np.stack(xs)).to(device, non_blocking=True)
+    return stack(batch)
+
+
+def config_digest(d: dict) -> str:
+    return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def pick_device(kind: str = "auto") -> torch.device:
+    if kind == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(kind)
+
+
+def dist_info() -> tuple[int, int, int]:
+    """(rank, world size, local rank) under torchrun; (0, 1, 0) otherwise."""
+    ws = int(os.environ.get("WORLD_SIZE", "1"))
+    return int(os.environ.get("RANK", "0")), ws, int(os.environ.get("LOCAL_RANK", "0"))
+
+
+def _save(obj, path):
+    tmp = f"{path}.tmp"
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------------------ metrics
+@torch.no_grad()
+def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> dict:
+    """Validation: waypoint ADE/FDE, static-map mIoU, risk pair-ordering accuracy, detection F1."""
+    model.eval()
+    ade = fde = n = 0.0
+    inter = union = None
+    pair_ok = pair_n = 0.0
+    tp = fp = fn = 0.0
+    for k in range(0, len(data), batch_size):
+        b = to_torch([data[i] for i in range(k, min(k + batch_size, len(data)))], device)
+        out = model(b["bev"], b["ego"])
+        d = (out["waypoints"] - b["waypoints"]).norm(dim=-1)
+        v = b["waypoints_valid"]
+        ade += float((d * v).sum() / v.sum().clamp(min=1) * len(d))
+        fde += float(d[:, -1].sum())
+        n += len(d)
+        if "static" in out:
+            kcls = out["static"].shape[1]
+            pred = out["static"].argmax(1)
+            i_ = torch.stack([((pred == c) & (b["static"] == c)).sum() for c in range(kcls)]).float()
+            u_ = torch.stack([((pred == c) | (b["static"] == c)).sum() for c in range(kcls)]).float()
+            inter = i_ if inter is None else inter + i_
+            union = u_ if union is None else union + u_
+        if "risk" in out:
+            r = sample_map(out["risk"], b["risk_points"], grid)
+            ri = torch.gather(r, 1, b["risk_pairs"][..., 0])
+            rj = torch.gather(r, 1, b["risk_pairs"][..., 1])
+            y = b["risk_labels"]
+            m = y != 0
+            pair_ok += float(((torch.sign(ri - rj) == y) & m).sum())
+            pair_n += float(m.sum())
+        if "aux" in out:
+            hp = out["aux"]["heatmap"].sigmoid()
+            peak = (hp > 0.5) & (hp == torch.nn.functional.max_pool2d(hp[:, None], 3, 1, 1)[:, 0])
+            gt = b["aux"]["heatmap"] >= 0.99
+            near = torch.nn.functional.max_pool2d(gt[:, None].float(), 3, 1, 1)[:, 0] > 0
+            tp += float((peak & near).sum())
+            fp += float((peak & ~near).sum())
+            fn += float((gt & ~(torch.nn.functional.max_pool2d(peak[:, None].float(), 3, 1, 1)[:, 0] > 0)).sum())
+    model.train()
+    res = {"ADE": ade / max(n, 1), "FDE": fde / max(n, 1)}
+    if inter is not None:
+        res["mIoU"] = float((inter / union.clamp(min=1)).mean())
+    if pair_n:
+        res["pair_acc"] = pair_ok / pair_n
+    if "aux" in heads:
+        res["det_F1"] = 2 * tp / max(2 * tp + fp + fn, 1.0)
+    return res
+
+
+# ------------------------------------------------------------------------------ training
+def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, opt_cfg: dict,
+                loss_weights: dict, out_dir: str, run_config: dict, init_from: str = "scratch",
+                stage2_aux: bool = False, seed: int = 0, device="auto", progress: bool = True,
+                log_every: int = 20) -> dict:
+    """Train one stage into ``out_dir`` (checkpoints, config.json, metrics.csv, TensorBoard).
+
+    Returns the final validation metrics. ``run_config`` is saved beside the weights and
+    compared on resume."""
+    from torch.utils.tensorboard import SummaryWriter
+    rank, world, local = dist_info()
+    dev = pick_device(device)
+    if world > 1:
+        import torch.distributed as dist
+        if not dist.is_initialized():
+            dist.init_process_group("nccl" if dev.type == "cuda" else "gloo")
+        if dev.type == "cuda":
+            dev = torch.device("cuda", local)
+    os.makedirs(out_dir, exist_ok=True)
+    cfg_path = os.path.join(out_dir, "config.json")
+    last = os.path.join(out_dir, "last.pt")
+    digest = config_digest(run_config)
+    torch.manual_seed(seed)
+    model.to(dev)
+    opt = torch.optim.AdamW(model.parameters(), lr=opt_cfg["lr"], weight_decay=opt_cfg.get("weight_decay", 0.01))
+    epochs = int(opt_cfg["epochs"])
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(epochs, 1))
+    start_epoch = 0
+    if init_from == "resume":
+        if not os.path.exists(last):
+            raise FileNotFoundError(f"init_from=resume but {last} does not exist; use init_from=scratch")
+        with open(cfg_path) as f:
+            saved = json.load(f)
+        if saved["digest"] != digest:
+            raise ValueError(f"refusing to resume {out_dir}: its config differs from this run's "
+                             f"(saved {saved['digest']}, now {digest}); use a new output folder or init_from=scratch")
+        ck = torch.load(last, map_location=dev, weights_only=False)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["opt"])
+        sched.load_state_dict(ck["sched"])
+        start_epoch = ck["epoch"] + 1
+        torch.set_rng_state(ck["rng"])
+    elif init_from not in ("scratch",):
+        if not os.path.exists(init_from):
+            raise FileNotFoundError(f"checkpoint {init_from} not found (init_from expects scratch | stage1 | resume | <path>)")
+        ck = torch.load(init_from, map_location=dev, weights_only=False)
+        missing, unexpected = model.load_state_dict(ck["model"], strict=False)
+    if rank == 0:
+        tmp = cfg_path + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump({"digest": digest, "config": run_config, "stage": stage}, f, indent=1, default=str)
+        os.replace(tmp, cfg_path)
+    net = model
+    if world > 1:
+        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[local] if dev.type == "cuda" else None)
+    amp = dev.type == "cuda"
+    scaler = torch.amp.GradScaler("cuda", enabled=amp)
+    bs = int(opt_cfg["batch_size"])
+    writer = SummaryWriter(os.path.join(out_dir, "tb")) if rank == 0 else None
+    csv_path = os.path.join(out_dir, "metrics.csv")
+    metrics = {}
+    step = start_epoch * ((len(train_data) + bs - 1) // bs)
+    for epoch in range(start_epoch, epochs):
+        g = np.random.default_rng([seed, stage, epoch])            # the data order is a function of the epoch
+        order = g.permutation(len(train_data))
+        if world > 1:
+            order = order[rank::world]
+        bar = tqdm(range(0, len(order), bs), desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
+                   disable=not progress or rank != 0, unit="batch")
+        for k in bar:
+            b = to_torch([train_data[int(i)] for i in order[k:k + bs]], dev)
+            with torch.autocast(dev.type, dtype=torch.float16, enabled=amp):
+                out = net(b["bev"], b["ego"], with_aux=(stage == 1 or stage2_aux))
+                losses = compute_losses(out, b, heads_cfg, grid, stage, stage2_aux)
+                loss = sum(loss_weights.get(name, 1.0) * v for name, v in losses.items())
+            opt.zero_grad(set_to_none=True)
+            scaler.scale(loss).backward()
+            scaler.step(opt)
+            scaler.update()
+            step += 1
+            if rank == 0:
+                bar.set_postfix({n: f"{float(v):.3f}" for n, v in losses.items()})
+                if step % log_every == 0:
+                    for n, v in losses.items():
+                        writer.add_scalar(f"stage{stage}/loss_{n}", float(v), step)
+        sched.step()
+        if rank == 0:
+            metrics = evaluate_model(model, val_data, grid, bs, dev, model.heads) if len(val_data) else {}
+            row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v) for n, v in losses.items()}, **metrics}
+            new = not os.path.exists(csv_path) or epoch == 0
+            with open(csv_path, "w" if epoch == 0 else "a", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=list(row))
+                if new:
+                    w.writeheader()
+                w.writerow(row)
+            for n, v in metrics.items():
+                writer.add_scalar(f"stage{stage}/val_{n}", v, epoch + 1)
+            _save({"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
+                   "epoch": epoch, "rng": torch.get_rng_state(), "metrics": metrics, "digest": digest}, last)
+    if writer:
+        writer.close()
+    if rank == 0:
+        ck = torch.load(last, map_location="cpu", weights_only=False)
+        _save({"model": ck["model"], "metrics": ck.get("metrics", {}), "digest": digest, "stage": stage},
+              os.path.join(out_dir, "final.pt"))
+    return metrics
