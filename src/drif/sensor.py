@@ -187,3 +187,42 @@ def scene_boxes(env, exclude_ego: bool = True) -> np.ndarray:
     L = np.array([o.LENGTH for o in objs])
     W = np.array([o.WIDTH for o in objs])
     return box_corners(xy, hd, L, W)
+
+
+class OnlineSensor:
+    """The feature builder in closed loop: the same BEV tensor as the training frames, built
+    each tick from what a sensor would return (ray hits, visible ground, visible lights)."""
+
+    def __init__(self, grid: GridConfig, cfg: SensorConfig, stride: int = 2, seed: int = 0):
+        self.grid, self.cfg, self.stride, self.seed = grid, cfg, stride, seed
+        self.raster = None
+        self.history: list = []
+
+    def reset(self, env) -> None:
+        from drif.labels import MapRaster
+        self.raster = MapRaster(env.layout)
+        self.history = []
+        self.tick = 0
+
+    def __call__(self, env) -> np.ndarray:
+        from drif.labels import MapRaster
+        e = env.vehicle
+        pose = (float(e.position[0]), float(e.position[1]), float(e.heading))
+        boxes = scene_boxes(env)
+        rng = np.random.default_rng([self.seed, env.route["id"], self.tick, 7])
+        sweep = scan(pose, boxes, self.cfg, rng)
+        self.history.append(sweep["hits_world"])
+        keep = self.stride * max(self.cfg.frames - 1, 0) + 1
+        self.history = self.history[-keep:]
+        past = [self.history[-1 - k * self.stride] for k in range(self.cfg.frames - 1, 0, -1)
+                if len(self.history) > k * self.stride]
+        static = self.raster.sample(self.grid, pose)
+        lights = []
+        for sl in env.layout.stop_lines:
+            if sl.kind != "light":
+                continue
+            p = next(iter(sl.at))
+            xy = env.layout.paths[p].at(np.array([sl.at[p]]))[0][0]
+            lights.append((xy, env.layout.cycle.state(sl.group, env.t)))
+        self.tick += 1
+        return features(self.grid, self.cfg, pose, sweep, past, MapRaster.sensor_maps(static), lights, boxes, rng)

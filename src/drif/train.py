@@ -189,14 +189,14 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.update()
             step += 1
             if rank == 0:
-                bar.set_postfix({n: f"{float(v):.3f}" for n, v in losses.items()})
+                bar.set_postfix({n: f"{float(v.detach()):.3f}" for n, v in losses.items()})
                 if step % log_every == 0:
                     for n, v in losses.items():
-                        writer.add_scalar(f"stage{stage}/loss_{n}", float(v), step)
+                        writer.add_scalar(f"stage{stage}/loss_{n}", float(v.detach()), step)
         sched.step()
         if rank == 0:
             metrics = evaluate_model(model, val_data, grid, bs, dev, model.heads) if len(val_data) else {}
-            row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v) for n, v in losses.items()}, **metrics}
+            row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v.detach()) for n, v in losses.items()}, **metrics}
             new = not os.path.exists(csv_path) or epoch == 0
             with open(csv_path, "w" if epoch == 0 else "a", newline="") as f:
                 w = csv.DictWriter(f, fieldnames=list(row))
@@ -205,8 +205,10 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
                 w.writerow(row)
             for n, v in metrics.items():
                 writer.add_scalar(f"stage{stage}/val_{n}", v, epoch + 1)
-            _save({"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
-                   "epoch": epoch, "rng": torch.get_rng_state(), "metrics": metrics, "digest": digest}, last)
+            state = {"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
+                     "epoch": epoch, "rng": torch.get_rng_state(), "metrics": metrics, "digest": digest}
+            _save(state, os.path.join(out_dir, f"epoch_{epoch + 1:03d}.pt"))
+            _save(state, last)
     if writer:
         writer.close()
     if rank == 0:

@@ -1,0 +1,160 @@
+"""The learned-variant pipeline: collect -> label -> stage 1 -> stage 2, every artifact cached
+by content, then an agent factory for closed-loop evaluation.
+
+* dataset: ``<cache>/datasets/<hash of the collection config>``
+* labels:  ``<cache>/labels/<hash of dataset id + frame config (grid, frames, risk sources)>``
+* stage 1: ``<cache>/stage1/<hash of the stage-1-relevant config>`` -- dataset, grid, frames,
+  encoder, aux head, stage-1 schedule, seed; *not* risk sources, supervision or stage2_aux,
+  so every ablation with the same input and encoder shares one stage-1 checkpoint (as the
+  paper's ablations do). Built under a file lock, so concurrent jobs build it once.
+* stage 2: ``<run folder>/checkpoints/`` with its config; the same command after a crash
+  resumes it; a changed config is refused.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+
+import numpy as np
+from filelock import FileLock
+from omegaconf import OmegaConf
+
+from drif.train import config_digest
+
+VERSION = 1
+
+
+def _log(msg: str) -> None:
+    print(f"[drif] {msg}", flush=True)
+
+
+def frame_config(cfg):
+    from drif.dataset import FrameConfig
+    from drif.risk import RiskConfig
+    from drif.sensor import GridConfig, SensorConfig
+    g = OmegaConf.to_container(cfg.data.grid, resolve=True)
+    return FrameConfig(grid=GridConfig(**g), sensor=SensorConfig(frames=int(cfg.data.frames)),
+                       risk=RiskConfig(sources=tuple(cfg.data.risk_sources), extent=(g["x_min"], g["x_max"], g["y_min"], g["y_max"])),
+                       seed=0)
+
+
+def stage1_key(cfg, dataset_id: str) -> dict:
+    c = OmegaConf.to_container(cfg, resolve=True)
+    return {"version": VERSION, "dataset": dataset_id, "grid": c["data"]["grid"], "frames": c["data"]["frames"],
+            "encoder": c["model"]["encoder"], "aux": c["model"]["heads"]["aux"], "stage1": c["train"]["stage1"],
+            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
+
+
+def split(n_routes_frames: list[int], val_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """Split frames by route: the last ``val_fraction`` of the routes are held out."""
+    starts = np.concatenate([[0], np.cumsum(n_routes_frames)])
+    n_val = max(1, int(round(len(n_routes_frames) * val_fraction))) if len(n_routes_frames) > 1 else 0
+    cut = len(n_routes_frames) - n_val
+    return np.arange(starts[cut]), np.arange(starts[cut], starts[-1])
+
+
+def build_model(cfg, in_ch: int, ego_dim: int = 11):
+    """The model for ``cfg``, initialised from ``cfg.seed`` (so runs are reproducible)."""
+    import torch
+    from drif.model import DRiFModel
+    c = OmegaConf.to_container(cfg.model, resolve=True)
+    torch.manual_seed(int(cfg.seed))
+    return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"]), c
+
+
+def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
+    """Make sure every training artifact exists; returns paths and wall times per stage."""
+    from drif.collect import CollectConfig, collect, dataset_id
+    from drif.dataset import CachedFrames, build_label_cache
+    from drif.train import train_stage
+    cache = cfg.paths.cache
+    times = {}
+    # ---- data
+    t = time.time()
+    ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers))
+    did = dataset_id(ccfg)
+    ds_root = os.path.join(cache, "datasets", did)
+    with FileLock(ds_root + ".lock"):
+        reused = os.path.exists(os.path.join(ds_root, "manifest.json"))
+        collect(ccfg, os.path.join(cache, "datasets"), progress)
+    _log(f"dataset {did}: {'reused' if reused else 'collected'}")
+    times["collect"] = round(time.time() - t, 1)
+    # ---- labels
+    t = time.time()
+    fcfg = frame_config(cfg)
+    lab_root = os.path.join(cache, "labels")
+    os.makedirs(lab_root, exist_ok=True)
+    from drif.dataset import cache_id
+    lab_dir = os.path.join(lab_root, cache_id(ds_root, fcfg))
+    with FileLock(lab_dir + ".lock"):
+        reused = os.path.exists(os.path.join(lab_dir, "index.json"))
+        build_label_cache(ds_root, fcfg, lab_root, int(cfg.data.workers), progress)
+    _log(f"labels {os.path.basename(lab_dir)}: {'reused' if reused else 'built'}")
+    times["label"] = round(time.time() - t, 1)
+    frames = CachedFrames(lab_dir)
+    tr_idx, va_idx = split(frames.meta["routes"], float(cfg.data.val_fraction))
+    train_data, val_data = CachedFrames(lab_dir, tr_idx), CachedFrames(lab_dir, va_idx)
+    in_ch = frames.meta["bev_channels"]
+    lw = OmegaConf.to_container(cfg.train.loss_weights, resolve=True)
+    # ---- stage 1 (shared, content-addressed)
+    t = time.time()
+    key = stage1_key(cfg, did)
+    s1 = os.path.join(cache, "stage1", config_digest(key))
+    s1_final = os.path.join(s1, "final.pt")
+    os.makedirs(os.path.dirname(s1), exist_ok=True)
+    with FileLock(s1 + ".lock"):
+        if os.path.exists(s1_final):
+            _log(f"stage 1 {os.path.basename(s1)}: reused")
+        else:
+            model, mc = build_model(cfg, in_ch)
+            meta = _meta(cfg, in_ch, mc, key)
+            init = "resume" if os.path.exists(os.path.join(s1, "last.pt")) else "scratch"
+            _log(f"stage 1 {os.path.basename(s1)}: training ({'resuming' if init == 'resume' else 'from scratch'})")
+            train_stage(1, model, train_data, val_data, frames.grid, mc["heads"],
+                        OmegaConf.to_container(cfg.train.stage1, resolve=True), lw, s1, meta, init, False,
+                        int(cfg.seed), cfg.train.device, progress)
+    times["stage1"] = round(time.time() - t, 1)
+    # ---- stage 2 (this run)
+    t = time.time()
+    s2 = os.path.join(run_dir, "checkpoints")
+    s2_final = os.path.join(s2, "final.pt")
+    model, mc = build_model(cfg, in_ch)
+    meta = _meta(cfg, in_ch, mc, {"stage1": config_digest(key), "labels": os.path.basename(lab_dir),
+                                  "run": OmegaConf.to_container(cfg.model, resolve=True),
+                                  "train": OmegaConf.to_container(cfg.train, resolve=True)})
+    if os.path.exists(s2_final) and _same_digest(s2, meta):
+        _log("stage 2: reused")
+    else:
+        init = str(cfg.train.init_from)
+        if os.path.exists(os.path.join(s2, "last.pt")) and init != "scratch":
+            init = "resume"                        # the same command continues a crashed run
+        elif init == "stage1":
+            init = s1_final
+        _log(f"stage 2: training (init_from={'resume' if init == 'resume' else os.path.basename(str(init))})")
+        train_stage(2, model, train_data, val_data, frames.grid, mc["heads"],
+                    OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
+                    bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress)
+    times["stage2"] = round(time.time() - t, 1)
+    return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
+            "wall_time_s": times, "val": _val_metrics(s2_final)}
+
+
+def _meta(cfg, in_ch, mc, key) -> dict:
+    g = OmegaConf.to_container(cfg.data.grid, resolve=True)
+    return {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": mc["heads"], "grid": g,
+            "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
+
+
+def _same_digest(folder: str, meta: dict) -> bool:
+    p = os.path.join(folder, "config.json")
+    if not os.path.exists(p):
+        return False
+    with open(p) as f:
+        return json.load(f)["digest"] == config_digest(meta)
+
+
+def _val_metrics(ckpt: str) -> dict:
+    import torch
+    return torch.load(ckpt, map_location="cpu", weights_only=False).get("metrics", {})

@@ -1,0 +1,147 @@
+"""Model, losses and two-stage training: hand-computed losses, overfit, resume, cache ids, variants."""
+import glob
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+import synthetic
+from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
+from drif.pipeline import build_model, stage1_key
+from drif.sensor import GridConfig
+from drif.train import config_digest, to_torch, train_stage
+from test_config import ABLATIONS, _compose
+
+LEARNED = [a for a in ABLATIONS if a not in ("expert", "sanity_stop", "sanity_cruise")]
+GRID = GridConfig(res=2.0)
+
+
+def test_ranking_hinge_by_hand():
+    r_i = torch.tensor([1.0, 0.0, 2.0, 0.3])
+    r_j = torch.tensor([0.0, 1.0, 2.0, 0.0])
+    y = torch.tensor([1, 1, 0, -1])
+    # pair 1: max(0, 1 - 1) = 0; pair 2: max(0, 1 + 1) = 2; tie ignored; pair 4: max(0, 1 + 0.3) = 1.3
+    assert torch.isclose(ranking_hinge(r_i, r_j, y, 1.0), torch.tensor((0 + 2 + 1.3) / 3))
+    assert ranking_hinge(r_i, r_j, torch.zeros(4, dtype=torch.long)) == 0
+
+
+def test_ce_plus_dice_by_hand():
+    logits = torch.tensor([[[[2.0, 0.0]], [[0.0, 0.0]]]])        # B=1, K=2, H=1, W=2
+    target = torch.tensor([[[0, 1]]])
+    p = logits.softmax(1)
+    ce = -(torch.log(p[0, 0, 0, 0]) + torch.log(p[0, 1, 0, 1])) / 2
+    d0 = 1 - (2 * p[0, 0, 0, 0] + 1) / (p[0, 0].sum() + 1 + 1)
+    d1 = 1 - (2 * p[0, 1, 0, 1] + 1) / (p[0, 1].sum() + 1 + 1)
+    assert torch.isclose(dice_loss(logits, target), (d0 + d1) / 2)
+    assert torch.isclose(map_loss(logits, target), ce + (d0 + d1) / 2)
+
+
+def _cfg(name="drif", *extra):
+    return _compose(f"+ablation={name}", "scale=smoke", *extra)
+
+
+def test_a_few_steps_overfit():
+    torch.manual_seed(0)
+    cfg = _cfg()
+    model, mc = build_model(cfg, in_ch=10)
+    batch = to_torch(synthetic.items(8, 10, GRID), "cpu")
+    opt = torch.optim.Adam(model.parameters(), 1e-3)
+    first = None
+    for step in range(40):
+        out = model(batch["bev"], batch["ego"], with_aux=False)
+        losses = compute_losses(out, batch, mc["heads"], GRID, 2, False)
+        loss = sum(losses.values())
+        first = first if first is not None else {k: float(v.detach()) for k, v in losses.items()}
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    losses = {k: float(v.detach()) for k, v in losses.items()}
+    assert losses["plan"] < 0.5 * first["plan"]
+    assert losses["risk"] < first["risk"] and losses["map"] < first["map"]
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_every_variant_instantiates_and_trains_one_step(name):
+    cfg = _cfg(name)
+    in_ch = int(cfg.data.frames) + 6
+    model, mc = build_model(cfg, in_ch)
+    batch = to_torch(synthetic.items(2, in_ch, GRID), "cpu")
+    assert ("static" in model.heads) == (cfg.model.heads.static is not None)
+    assert ("risk" in model.heads) == (cfg.model.heads.risk is not None)
+    for stage in (1, 2):
+        out = model(batch["bev"], batch["ego"], with_aux=stage == 1 or cfg.train.stage2_aux)
+        losses = compute_losses(out, batch, mc["heads"], GRID, stage, bool(cfg.train.stage2_aux))
+        loss = sum(losses.values())
+        assert torch.isfinite(loss)
+        loss.backward()
+        if stage == 2:
+            assert ("aux" in losses) == bool(cfg.train.stage2_aux)
+            assert ("risk" in losses) == (cfg.model.heads.risk is not None)
+
+
+def test_stage1_cache_id_follows_the_stage1_config_only():
+    base = config_digest(stage1_key(_cfg("drif"), "d"))
+    for other in ("r3", "r1_r2", "absolute", "stage2_aux", "wo_static", "wo_risk"):
+        assert config_digest(stage1_key(_cfg(other), "d")) == base, other
+    assert config_digest(stage1_key(_cfg("drif_single"), "d")) != base
+    assert config_digest(stage1_key(_cfg("drif", "model.encoder.kind=resnet"), "d")) != base
+    assert config_digest(stage1_key(_cfg("drif", "seed=1"), "d")) != base
+    assert config_digest(stage1_key(_cfg("drif"), "other-dataset")) != base
+
+
+SCRIPT = r'''
+import os, sys, torch
+sys.path[:0] = [{src!r}, {tests!r}]
+import synthetic
+from drif.pipeline import build_model
+from drif.sensor import GridConfig
+from drif.train import train_stage
+from test_config import _compose
+torch.set_num_threads(1)
+cfg = _compose("+ablation=drif", "scale=smoke")
+model, mc = build_model(cfg, 10)
+data = synthetic.items(160, 10, GridConfig(res=2.0))
+out = {out!r}
+init = "resume" if os.path.exists(os.path.join(out, "last.pt")) else "scratch"
+train_stage(2, model, data, data[:4], GridConfig(res=2.0), mc["heads"], dict(epochs=4, lr=1e-3, batch_size=4),
+            {{"plan": 1, "map": 1, "risk": 1}}, out, {{"lr": {lr}}}, init, False, 0, "cpu", False)
+'''
+
+
+def _script(tmp, out, lr=1e-3):
+    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    p = tmp / f"train_{os.path.basename(out)}.py"
+    p.write_text(SCRIPT.format(src=src, tests=os.path.dirname(os.path.abspath(__file__)), out=str(out), lr=lr))
+    return [sys.executable, str(p)]
+
+
+def test_kill_minus_9_then_the_same_command_ends_with_the_same_weights(tmp_path):
+    ref = tmp_path / "ref"
+    assert subprocess.run(_script(tmp_path, ref), timeout=300).returncode == 0
+    run = tmp_path / "run"
+    cmd = _script(tmp_path, run)
+    p = subprocess.Popen(cmd)
+    t0 = time.time()
+    while not (run / "last.pt").exists() and time.time() - t0 < 200:
+        time.sleep(0.05)
+    time.sleep(0.1)                                   # now early in epoch 2 of 4
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert subprocess.run(cmd, timeout=300).returncode == 0
+    a = torch.load(ref / "final.pt", weights_only=False)["model"]
+    b = torch.load(run / "final.pt", weights_only=False)["model"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert (run / "config.json").exists() and (run / "metrics.csv").exists() and glob.glob(str(run / "tb" / "*"))
+
+
+def test_resuming_with_a_changed_config_is_refused(tmp_path):
+    out = tmp_path / "r"
+    assert subprocess.run(_script(tmp_path, out), timeout=300).returncode == 0
+    bad = subprocess.run(_script(tmp_path, out, lr=5e-4), capture_output=True, text=True, timeout=300)
+    assert bad.returncode != 0 and "refusing to resume" in bad.stderr
