@@ -145,3 +145,32 @@ def test_resuming_with_a_changed_config_is_refused(tmp_path):
     assert subprocess.run(_script(tmp_path, out), timeout=300).returncode == 0
     bad = subprocess.run(_script(tmp_path, out, lr=5e-4), capture_output=True, text=True, timeout=300)
     assert bad.returncode != 0 and "refusing to resume" in bad.stderr
+
+
+DDP_SCRIPT = r'''
+import os, sys, torch
+sys.path[:0] = [{src!r}, {tests!r}]
+import synthetic
+from drif.pipeline import build_model
+from drif.sensor import GridConfig
+from drif.train import train_stage
+from test_config import _compose
+torch.set_num_threads(1)
+cfg = _compose("+ablation=drif", "scale=smoke")
+model, mc = build_model(cfg, 10)
+data = synthetic.items(21, 10, GridConfig(res=2.0))
+m = train_stage(2, model, data, data[:4], GridConfig(res=2.0), mc["heads"], dict(epochs=2, lr=1e-3, batch_size=4),
+                {{"plan": 1, "map": 1, "risk": 1}}, {out!r}, {{"ddp": 1}}, "scratch", False, 0, "cpu", False)
+print("RANK", os.environ["RANK"], "OK", sorted(m))
+'''
+
+
+def test_torchrun_data_parallel_on_cpu(tmp_path):
+    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    p = tmp_path / "ddp.py"
+    p.write_text(DDP_SCRIPT.format(src=src, tests=os.path.dirname(os.path.abspath(__file__)), out=str(tmp_path / "o")))
+    r = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2", str(p)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "RANK 0 OK" in r.stdout and "RANK 1 OK" in r.stdout
+    assert (tmp_path / "o" / "final.pt").exists()

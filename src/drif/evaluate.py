@@ -30,8 +30,8 @@ def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = 
     t0 = time.time()
     env = None
     try:
-        env = DrifEnv(config={"route": route})
         agent = make_agent()
+        env = DrifEnv(config={"route": route, "sensor": getattr(agent, "sensor", None)})
         agent.reset(route)
         ctl = Controller()
         obs = env.observe()

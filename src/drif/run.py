@@ -28,14 +28,12 @@ class ConfigError(ValueError):
 
 
 def agent_factory(kind: str):
-    """A picklable zero-argument callable that makes a fresh agent of ``kind``."""
+    """A picklable zero-argument callable that makes a fresh agent of ``kind`` (rule-based rows)."""
     from drif.agents.base import SanityCruise, SanityStop
     from drif.agents.expert import Expert
     table = {"expert": Expert, "sanity_stop": SanityStop, "sanity_cruise": SanityCruise}
     if kind == "drif":
-        raise NotImplementedError(
-            "agent.kind=drif (the learned DRiF model) is not built yet: it needs the training data "
-            "and model issues. Run a benchmark row instead: +ablation=expert | sanity_stop | sanity_cruise")
+        raise ConfigError("agent.kind=drif is trained by the pipeline, not made directly")
     if kind not in table:
         raise ConfigError(f"unknown agent.kind {kind!r}; choose one of {list(AGENTS)}")
     return table[kind]
@@ -104,9 +102,21 @@ def run(cfg: DictConfig) -> dict:
             summary = json.load(f)
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
-    make_agent = agent_factory(cfg.agent.kind)
     os.makedirs(out, exist_ok=True)
     _atomic_text(os.path.join(out, "config.yaml"), OmegaConf.to_yaml(cfg, resolve=True))
+    wall = {}
+    train_info = None
+    if cfg.agent.kind == "drif":
+        from drif.agents.drif_agent import AgentFromCheckpoint
+        from drif.pipeline import prepare
+        if cfg.force and os.path.isdir(os.path.join(out, "checkpoints")):
+            import shutil
+            shutil.rmtree(os.path.join(out, "checkpoints"))
+        train_info = prepare(cfg, out, cfg.progress)
+        wall.update(train_info["wall_time_s"])
+        make_agent = AgentFromCheckpoint(train_info["ckpt"])
+    else:
+        make_agent = agent_factory(cfg.agent.kind)
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
@@ -118,7 +128,10 @@ def run(cfg: DictConfig) -> dict:
                "provenance": {"git_sha": git_sha(), "config_hash": config_hash(cfg),
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
-                              "wall_time_s": {"eval": round(t_eval, 1)},
+                              "wall_time_s": dict(wall, eval=round(t_eval, 1)),
+                              "artifacts": None if train_info is None else
+                              {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2")},
+                              "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
     _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
     keys = ("DS", "SR", "Eff", "Comfort", "CRoute", "Coll_per_km", "MA_mean")
@@ -130,7 +143,7 @@ def run(cfg: DictConfig) -> dict:
 def main(cfg: DictConfig):
     try:
         return run(cfg)
-    except (ConfigError, NotImplementedError) as e:
+    except (ConfigError, NotImplementedError, FileNotFoundError) as e:
         print(f"drif: error: {e}", file=sys.stderr)
         raise SystemExit(2)
 

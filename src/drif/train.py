@@ -162,7 +162,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         os.replace(tmp, cfg_path)
     net = model
     if world > 1:
-        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[local] if dev.type == "cuda" else None)
+        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[local] if dev.type == "cuda" else None,
+                                                        find_unused_parameters=True)   # heads idle in a stage
     amp = dev.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=amp)
     bs = int(opt_cfg["batch_size"])
@@ -173,8 +174,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     for epoch in range(start_epoch, epochs):
         g = np.random.default_rng([seed, stage, epoch])            # the data order is a function of the epoch
         order = g.permutation(len(train_data))
-        if world > 1:
-            order = order[rank::world]
+        if world > 1:                                              # equal shares: DDP needs the same step count
+            order = order[: len(order) - len(order) % world][rank::world]
         bar = tqdm(range(0, len(order), bs), desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
                    disable=not progress or rank != 0, unit="batch")
         for k in bar:

@@ -59,6 +59,7 @@ class DrifEnv(AbstractEnv):
             "simulation_frequency": 10, "policy_frequency": 10,
             "route": None, "screen_width": 600, "screen_height": 600, "scaling": 4.0,
             "centering_position": [0.5, 0.5], "max_vehicles": 22,
+            "sensor": None,   # {"grid", "sensor", "stride", "seed"}: add the BEV sensor tensor to obs
         })
         return cfg
 
@@ -124,6 +125,12 @@ class DrifEnv(AbstractEnv):
         self.max_ticks = int(route["tick_limit"])
         self.ticks = 0
         self._log_tick()
+        self.sensor = None
+        if self.config.get("sensor"):
+            from drif.sensor import OnlineSensor
+            s = self.config["sensor"]
+            self.sensor = OnlineSensor(s["grid"], s["sensor"], s.get("stride", 2), s.get("seed", 0))
+            self.sensor.reset(self)
 
     def _reference_path(self, route) -> Path:
         ref = route["reference"]
@@ -301,8 +308,14 @@ class DrifEnv(AbstractEnv):
         yr = ((ego.heading - self._prev_heading + np.pi) % (2 * np.pi) - np.pi) / DT
         self._prev_speed, self._prev_heading = ego.speed, ego.heading
         nav = self.to_ego(self.ref.at(np.array([min(self.progress + 25.0, self.ref.length)]))[0])[0]
-        return {"ego_state": np.array([ego.speed, acc, yr], np.float32),
-                "command": self.command(), "nav_point": nav.astype(np.float32)}
+        obs = {"ego_state": np.array([ego.speed, acc, yr], np.float32),
+               "command": self.command(), "nav_point": nav.astype(np.float32)}
+        if getattr(self, "sensor", None) is not None:
+            cmd = np.zeros(len(COMMANDS), np.float32)
+            cmd[obs["command"]] = 1.0
+            obs["bev"] = self.sensor(self)
+            obs["ego_vec"] = np.concatenate([obs["ego_state"], cmd, obs["nav_point"]]).astype(np.float32)
+        return obs
 
     def to_ego(self, xy) -> np.ndarray:
         ego = self.vehicle

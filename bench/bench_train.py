@@ -1,0 +1,98 @@
+"""Training throughput with the real data loader (label cache) against in-memory synthetic
+batches of the same shape, and model inference time per closed-loop step.
+
+    python bench/bench_train.py --labels cache/labels/<id>     # a built label cache
+    python bench/bench_train.py                                 # builds a small one first (smoke data)
+
+Prints samples/s for both and their ratio (target: loader/synthetic >= 0.9), and the median
+ms per closed-loop inference step (batch 1, CPU, one thread as in the evaluation workers).
+"""
+import argparse
+import os
+import statistics
+import sys
+import time
+
+import numpy as np
+import torch
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path[:0] = [os.path.join(ROOT, "src"), os.path.join(ROOT, "tests")]
+
+from drif.dataset import CachedFrames  # noqa: E402
+from drif.losses import compute_losses  # noqa: E402
+from drif.train import to_torch  # noqa: E402
+
+
+def _model(frames, in_ch):
+    from hydra import compose, initialize_config_dir
+    from drif.pipeline import build_model
+    from drif.run import CONF_DIR  # noqa: F401  (registers the config schema)
+    with initialize_config_dir(config_dir=os.path.abspath(os.path.join(ROOT, "conf")), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["+ablation=drif", f"data.frames={frames}"])
+    return build_model(cfg, in_ch)
+
+
+def rate(model, heads, grid, get_batch, n_batches):
+    opt = torch.optim.AdamW(model.parameters(), 3e-4)
+    t = time.perf_counter()
+    n = 0
+    for k in range(n_batches):
+        b = get_batch(k)
+        out = model(b["bev"], b["ego"], with_aux=False)
+        loss = sum(compute_losses(out, b, heads, grid, 2, False).values())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        n += len(b["ego"])
+    return n / (time.perf_counter() - t)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--labels")
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--batches", type=int, default=30)
+    a = ap.parse_args()
+    torch.set_num_threads(2)
+    if a.labels is None:
+        from drif.collect import CollectConfig, collect, dataset_id
+        from drif.dataset import FrameConfig, build_label_cache
+        from drif.sensor import GridConfig
+        cfg = CollectConfig(n_routes=4, stride=2)
+        collect(cfg, "cache/datasets", progress=False)
+        a.labels = build_label_cache(os.path.join("cache/datasets", dataset_id(cfg)), FrameConfig(grid=GridConfig(res=1.0)),
+                                     "cache/labels", progress=False)
+    data = CachedFrames(a.labels)
+    in_ch = data.c
+    model, mc = _model(in_ch - 6, in_ch)
+    rng = np.random.default_rng(0)
+    order = rng.permutation(len(data))
+
+    def real(k):
+        idx = order[(k * a.batch) % len(data):][:a.batch]
+        return to_torch([data[int(i)] for i in idx], "cpu")
+    fixed = [real(k) for k in range(3)]
+    synth = [{kk: (torch.rand_like(v) if v.is_floating_point() else v) if isinstance(v, torch.Tensor) else v
+              for kk, v in b.items()} for b in fixed]
+
+    def syn(k):
+        return synth[k % len(synth)]
+    rate(model, mc["heads"], data.grid, syn, 3)                  # warm-up
+    r_syn = statistics.median(rate(model, mc["heads"], data.grid, syn, a.batches) for _ in range(3))
+    r_real = statistics.median(rate(model, mc["heads"], data.grid, real, a.batches) for _ in range(3))
+    print(f"training samples/s: loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, ratio {r_real / r_syn:.2f} (target >= 0.9)")
+    torch.set_num_threads(1)
+    model.eval()
+    x = fixed[0]
+    ts = []
+    with torch.no_grad():
+        for _ in range(50):
+            t = time.perf_counter()
+            model(x["bev"][:1], x["ego"][:1], with_aux=False)
+            ts.append(1000 * (time.perf_counter() - t))
+    print(f"inference: {statistics.median(ts):.1f} ms per closed-loop step (median of 50, batch 1, 1 thread)")
+
+
+if __name__ == "__main__":
+    main()
