@@ -141,11 +141,24 @@ def run(cfg: DictConfig) -> dict:
 
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
 def main(cfg: DictConfig):
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    sweep = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
     try:
         return run(cfg)
     except (ConfigError, NotImplementedError, FileNotFoundError) as e:
         print(f"drif: error: {e}", file=sys.stderr)
-        raise SystemExit(2)
+        if not sweep:
+            raise SystemExit(2)
+    except Exception as e:  # noqa: BLE001 - in a sweep one failing variant must not stop the others
+        if not sweep:
+            raise
+        import traceback
+        out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
+        os.makedirs(out, exist_ok=True)
+        _atomic_text(os.path.join(out, "error.txt"), traceback.format_exc())
+        print(f"drif: {cfg.name} seed {cfg.seed} failed ({type(e).__name__}: {e}); see {out}/error.txt", file=sys.stderr)
+    return None
 
 
 if __name__ == "__main__":

@@ -1,0 +1,34 @@
+"""The learned pipeline end to end on a tiny smoke sweep: collect -> label -> stage 1 -> stage 2
+-> closed loop, for two variants sharing data and stage 1; a second invocation skips everything."""
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _run(tmp, *args):
+    cmd = [sys.executable, "-m", "drif.run", "-m", "+ablation=drif,wo_risk", "scale=smoke", "bench.n_routes=2",
+           "bench.scenarios=[HardBrake,SignalizedJunction]", "data.train_routes=3", "data.stride=3",
+           f"paths.results={tmp}/results", f"paths.cache={tmp}/cache", "progress=false", *args]
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900, cwd=tmp)
+
+
+def test_smoke_sweep_runs_end_to_end_and_resumes(tmp_path):
+    first = _run(tmp_path)
+    assert first.returncode == 0, first.stderr[-3000:]
+    out = first.stdout
+    assert out.count("stage 1") == 2 and "stage 1" in out and ": reused" in out   # the second variant reuses stage 1
+    for name in ("drif", "wo_risk"):
+        run = tmp_path / "results" / "runs" / name / "seed_0"
+        summary = json.loads((run / "run.json").read_text())
+        assert summary["metrics"]["n_routes"] == 2
+        assert set(summary["provenance"]["wall_time_s"]) >= {"collect", "label", "stage1", "stage2", "eval"}
+        assert (run / "checkpoints" / "final.pt").exists() and (run / "checkpoints" / "config.json").exists()
+    a = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())["provenance"]["artifacts"]
+    b = json.loads((tmp_path / "results/runs/wo_risk/seed_0/run.json").read_text())["provenance"]["artifacts"]
+    assert a["stage1"] == b["stage1"] and a["dataset"] == b["dataset"]
+    second = _run(tmp_path)
+    assert second.returncode == 0 and second.stdout.count("skipping") == 2
