@@ -1,0 +1,256 @@
+"""``python -m drif.report``: the paper's tables from whatever is in ``results/runs/``.
+
+For Table I and the four ablation tables (rows and the paper's values in ``ablations/*.yaml``)
+it writes Markdown, LaTeX and CSV to ``results/tables/``: mean +- 95 % CI over seeds (t
+interval), the paper's value beside ours, missing cells marked "--", and a claims check: each
+qualitative claim of the paper with whether our numbers support it, judged by paired per-route
+differences across seeds. Bar charts with CIs go to ``results/figures/``. If README.md has the
+markers ``<!-- tables:start -->`` / ``<!-- tables:end -->``, the tables are written between them.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import glob
+import io
+import json
+import math
+import os
+
+import numpy as np
+from omegaconf import OmegaConf
+
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
+LABELS = {"DS": "DS", "SR": "SR", "Eff": "Eff.", "CRoute": "CRoute", "Coll_per_km": "Coll./km", "Merge": "Merge",
+          "Overtake": "Overtake", "EmgBrake": "EmgBrake", "GiveWay": "GiveWay", "TSign": "TSign", "MA_mean": "MA-Mean"}
+LOWER_IS_BETTER = {"CRoute", "Coll_per_km"}
+
+# (claim text, table, metric, [better, worse] pairs that must all hold)
+CLAIMS = [
+    ("multi-frame DRiF beats multi-frame TF++ on DS", "DS", [("drif", "tfpp")]),
+    ("multi-frame DRiF beats multi-frame TF++ on SR", "SR", [("drif", "tfpp")]),
+    ("multi-frame DRiF has fewer collision routes (CRoute) than multi-frame TF++", "CRoute", [("drif", "tfpp")]),
+    ("DRiF multi-frame is the best non-expert row on DS", "DS", [("drif", "tfpp"), ("drif", "tfpp_single"), ("drif", "drif_single")]),
+    ("multi-frame beats single-frame DRiF on DS", "DS", [("drif", "drif_single")]),
+    ("the static-map branch helps (DS)", "DS", [("drif", "wo_static")]),
+    ("the risk branch helps (DS)", "DS", [("drif", "wo_risk")]),
+    ("R3 < R1+R2 < R1+R2+R3 on DS", "DS", [("r1_r2", "r3"), ("drif", "r1_r2")]),
+    ("relative beats absolute supervision on DS", "DS", [("drif", "absolute")]),
+    ("relative beats absolute supervision on SR", "SR", [("drif", "absolute")]),
+    ("keeping aux losses in stage 2 does not help SR", "SR", [("drif", "stage2_aux")]),
+    ("the expert is an upper bound on DS", "DS", [("expert", "drif")]),
+]
+
+
+def load_runs(results: str) -> dict:
+    """name -> seed -> {"metrics", "records"} for every finished run (run.json present)."""
+    runs: dict = {}
+    for p in sorted(glob.glob(os.path.join(results, "runs", "*", "seed_*", "run.json"))):
+        d = os.path.dirname(p)
+        name, seed = os.path.basename(os.path.dirname(d)), int(os.path.basename(d).split("_")[1])
+        with open(p) as f:
+            summary = json.load(f)
+        recs = []
+        rp = os.path.join(d, "route_records.json")
+        if os.path.exists(rp):
+            with open(rp) as f:
+                recs = json.load(f)["_checkpoint"]["records"]
+        runs.setdefault(name, {})[seed] = {"metrics": summary["metrics"], "records": recs}
+    return runs
+
+
+def mean_ci(values: list) -> tuple[float, float | None]:
+    v = np.array([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
+    if len(v) == 0:
+        return float("nan"), None
+    if len(v) == 1:
+        return float(v[0]), None
+    t = T975.get(len(v) - 1, 1.96)
+    return float(v.mean()), float(t * v.std(ddof=1) / math.sqrt(len(v)))
+
+
+def per_route(records: list, metric: str) -> dict:
+    """route_id -> per-route value of ``metric`` (DS: score; SR: success; CRoute: had a collision)."""
+    out = {}
+    for r in records:
+        d = r.get("drif", {})
+        if metric == "DS":
+            out[r["route_id"]] = r["scores"]["score_composed"]
+        elif metric == "SR":
+            out[r["route_id"]] = 100.0 * bool(d.get("success"))
+        elif metric == "CRoute":
+            out[r["route_id"]] = 100.0 * (d.get("n_collisions", 0) > 0)
+    return out
+
+
+def paired(runs, better: str, worse: str, metric: str):
+    """Mean and 95 % CI of the per-route difference better - worse (sign-flipped for lower-is-better),
+    pooled over the seeds both have. None if either is missing."""
+    if better not in runs or worse not in runs:
+        return None
+    diffs = []
+    for seed in sorted(set(runs[better]) & set(runs[worse])):
+        a = per_route(runs[better][seed]["records"], metric)
+        b = per_route(runs[worse][seed]["records"], metric)
+        for rid in set(a) & set(b):
+            diffs.append((a[rid] - b[rid]) * (-1 if metric in LOWER_IS_BETTER else 1))
+    if not diffs:
+        return None
+    d = np.array(diffs)
+    ci = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else float("inf")
+    return float(d.mean()), float(ci), len(d)
+
+
+def verdict(res) -> str:
+    if res is None:
+        return "missing"
+    m, ci, _ = res
+    if m - ci > 0:
+        return "supported"
+    if m > 0:
+        return "weakly supported (CI includes 0)"
+    if m + ci < 0:
+        return "contradicted"
+    return "not supported (CI includes 0)"
+
+
+def fmt(m, ci, digits=2):
+    if m is None or (isinstance(m, float) and math.isnan(m)):
+        return "--"
+    return f"{m:.{digits}f}" if ci is None else f"{m:.{digits}f} ± {ci:.{digits}f}"
+
+
+def build_table(runs, rows: dict, columns: list) -> list[dict]:
+    out = []
+    for name, spec in rows.items():
+        row = {"name": name, "label": spec["label"], "seeds": len(runs.get(name, {}))}
+        for k, col in enumerate(columns):
+            vals = [s["metrics"].get(col) for s in runs.get(name, {}).values()]
+            m, ci = mean_ci(vals)
+            row[col] = (m, ci)
+            paper = spec.get("paper")
+            row[f"paper_{col}"] = paper[k] if paper else None
+        out.append(row)
+    return out
+
+
+def render(table: list[dict], columns: list, caption: str, claims: list) -> dict:
+    digits = {"Coll_per_km": 3}
+    head = ["Setting", "seeds"] + [f"{LABELS[c]}" for c in columns]
+    md = io.StringIO()
+    md.write(f"**{caption}** (ours: mean ± 95% CI over seeds; paper in parentheses; -- = missing)\n\n")
+    md.write("| " + " | ".join(head) + " |\n|" + "---|" * len(head) + "\n")
+    tex = io.StringIO()
+    tex.write("\\begin{tabular}{l" + "c" * (len(columns) + 1) + "}\n\\toprule\n" + " & ".join(head) + " \\\\\n\\midrule\n")
+    rows_csv = []
+    for r in table:
+        cells = []
+        for c in columns:
+            m, ci = r[c]
+            p = r[f"paper_{c}"]
+            s = fmt(m, ci, digits.get(c, 2))
+            cells.append(s + (f" ({p:.{digits.get(c, 2)}f})" if p is not None else ""))
+            rows_csv.append({"table": caption, "setting": r["name"], "metric": c, "mean": None if math.isnan(m) else m,
+                             "ci95": ci, "seeds": r["seeds"], "paper": p})
+        md.write(f"| {r['label']} | {r['seeds']} | " + " | ".join(cells) + " |\n")
+        tex.write(f"{r['label']} & {r['seeds']} & " + " & ".join(c.replace('±', '$\\pm$') for c in cells) + " \\\\\n")
+    tex.write("\\bottomrule\n\\end{tabular}\n")
+    if claims:
+        md.write("\nClaims check (paired per-route differences pooled over seeds, mean ± 95% CI):\n\n")
+        for text, res, v in claims:
+            detail = "" if res is None else f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
+            md.write(f"- {text}: **{v}**{detail}\n")
+    return {"md": md.getvalue(), "tex": tex.getvalue(), "csv": rows_csv}
+
+
+def _write(path, text):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def bar_chart(table, columns, title, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(columns), figsize=(3.2 * len(columns), 3.2))
+    axes = np.atleast_1d(axes)
+    for ax, c in zip(axes, columns):
+        names = [r["label"] for r in table]
+        means = [r[c][0] for r in table]
+        errs = [r[c][1] or 0.0 for r in table]
+        papers = [r[f"paper_{c}"] for r in table]
+        x = np.arange(len(names))
+        ax.bar(x - 0.2, np.nan_to_num(means), 0.4, yerr=errs, capsize=3, label="ours")
+        ax.bar(x + 0.2, [p if p is not None else 0 for p in papers], 0.4, alpha=0.5, label="paper")
+        ax.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
+        ax.set_title(LABELS[c])
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def report(results: str = "results", ablations: str = "ablations", readme: str | None = "README.md") -> dict:
+    runs = load_runs(results)
+    os.makedirs(os.path.join(results, "tables"), exist_ok=True)
+    os.makedirs(os.path.join(results, "figures"), exist_ok=True)
+    t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(ablations, "table1.yaml")))
+    ab = OmegaConf.to_container(OmegaConf.load(os.path.join(ablations, "ablations.yaml")))
+    specs = [("table1", "Table I: closed loop", t1["rows"], t1["columns"])]
+    specs += [(k, v["caption"], v["rows"], ab["columns"]) for k, v in ab["tables"].items()]
+    claims = [(text, paired(runs, *pairs[0], metric) if len(pairs) == 1 else _all(runs, pairs, metric))
+              for text, metric, pairs in CLAIMS]
+    by_table = {"table1": [0, 1, 2, 3, 4, 11], "static_risk": [5, 6], "risk_sources": [7], "supervision": [8, 9],
+                "stage2_aux": [10]}
+    out, md_all, rows_csv = {}, [], []
+    for key, caption, rows, columns in specs:
+        table = build_table(runs, rows, columns)
+        cl = [(CLAIMS[i][0], claims[i][1], verdict(claims[i][1])) for i in by_table.get(key, [])]
+        r = render(table, columns, caption, cl)
+        base = os.path.join(results, "tables", key)
+        _write(base + ".md", r["md"])
+        _write(base + ".tex", r["tex"])
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=["table", "setting", "metric", "mean", "ci95", "seeds", "paper"])
+        w.writeheader()
+        w.writerows(r["csv"])
+        _write(base + ".csv", buf.getvalue())
+        if key != "table1":
+            bar_chart(table, columns, caption, os.path.join(results, "figures", f"{key}.png"))
+        md_all.append(r["md"])
+        out[key] = table
+    if readme and os.path.exists(readme):
+        with open(readme) as f:
+            text = f.read()
+        a, b = "<!-- tables:start -->", "<!-- tables:end -->"
+        if a in text and b in text:
+            new = text[: text.index(a) + len(a)] + "\n" + "\n".join(md_all) + "\n" + text[text.index(b):]
+            _write(readme, new)
+    return out
+
+
+def _all(runs, pairs, metric):
+    """A chain claim holds if every link holds: report the weakest link."""
+    res = [paired(runs, a, b, metric) for a, b in pairs]
+    if any(r is None for r in res):
+        return None
+    return min(res, key=lambda r: r[0] - r[1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m drif.report")
+    ap.add_argument("--results", default="results")
+    ap.add_argument("--ablations", default="ablations")
+    ap.add_argument("--readme", default="README.md")
+    a = ap.parse_args(argv)
+    report(a.results, a.ablations, a.readme)
+    print(f"[drif] tables written to {a.results}/tables/, charts to {a.results}/figures/")
+
+
+if __name__ == "__main__":
+    main()

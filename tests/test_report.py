@@ -1,0 +1,53 @@
+"""The report on synthetic run folders: expected cells, CIs, missing cells, claims."""
+import json
+import os
+
+import numpy as np
+
+from drif.report import mean_ci, report
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def fake_run(results, name, seed, scores):
+    d = os.path.join(results, "runs", name, f"seed_{seed}")
+    os.makedirs(d)
+    recs = [{"route_id": f"RouteScenario_{k}_rep0", "scores": {"score_composed": float(s)},
+             "drif": {"success": bool(s > 99), "n_collisions": int(s < 60)}} for k, s in enumerate(scores)]
+    m = {"DS": float(np.mean(scores)), "SR": 100.0 * float(np.mean([s > 99 for s in scores])), "MA_mean": 50.0,
+         "CRoute": 100.0 * float(np.mean([s < 60 for s in scores])), "n_routes": len(scores)}
+    with open(os.path.join(d, "route_records.json"), "w") as f:
+        json.dump({"_checkpoint": {"records": recs}}, f)
+    with open(os.path.join(d, "run.json"), "w") as f:
+        json.dump({"metrics": m}, f)
+
+
+def test_mean_ci_is_a_t_interval():
+    m, ci = mean_ci([1.0, 2.0, 3.0])
+    assert m == 2.0 and abs(ci - 4.303 * 1.0 / np.sqrt(3)) < 1e-9
+    assert mean_ci([5.0]) == (5.0, None)
+
+
+def test_report_tables_missing_cells_and_claims(tmp_path):
+    res = str(tmp_path / "results")
+    rng = np.random.default_rng(0)
+    for seed in range(3):
+        base = rng.uniform(50, 100, 40)
+        fake_run(res, "drif", seed, np.minimum(base + 10, 100))
+        fake_run(res, "absolute", seed, base)
+    readme = tmp_path / "README.md"
+    readme.write_text("x\n<!-- tables:start -->\nold\n<!-- tables:end -->\ny\n")
+    out = report(res, os.path.join(ROOT, "ablations"), str(readme))
+    sup = (tmp_path / "results" / "tables" / "supervision.md").read_text()
+    assert "**supported**" in sup                                # relative beats absolute on DS
+    drif_row = [r for r in out["supervision"] if r["name"] == "drif"][0]
+    assert drif_row["seeds"] == 3 and drif_row["DS"][1] is not None
+    assert drif_row["paper_DS"] == 88.78
+    t1 = (tmp_path / "results" / "tables" / "table1.md").read_text()
+    assert "| TF++ | 0 | -- (84.41)" in t1                        # a missing row is marked
+    assert "missing" in t1                                       # its claims too
+    for ext in ("md", "tex", "csv"):
+        assert (tmp_path / "results" / "tables" / f"table1.{ext}").exists()
+    assert (tmp_path / "results" / "figures" / "supervision.png").exists()
+    text = readme.read_text()
+    assert "old" not in text and "Table I" in text and text.endswith("y\n")
