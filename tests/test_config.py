@@ -62,3 +62,23 @@ def test_cli_runs_writes_outputs_and_skips_a_finished_run(tmp_path):
     assert records[0]["route_id"].startswith("RouteScenario_") and records[0]["status"].startswith("Failed")
     again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert "skipping" in again.stdout
+
+
+@pytest.mark.parametrize("launcher", ["local", "slurm", "slurm_local"])
+def test_launcher_configs_compose(launcher):
+    from hydra import compose, initialize_config_dir
+    with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[f"hydra/launcher={launcher}", "+ablation=expert"],
+                      return_hydra_config=True)
+    assert "launcher" in cfg.hydra and cfg.hydra.launcher._target_
+
+
+def test_sweep_through_submitit_local_executor(tmp_path):
+    cmd = [sys.executable, "-m", "drif.run", "-m", "hydra/launcher=slurm_local", "+ablation=sanity_stop,sanity_cruise",
+           "scale=smoke", "bench.n_routes=1", "bench.scenarios=[HardBrake]", f"paths.results={tmp_path}",
+           "bench.workers=1", "progress=false"]
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(CONF_DIR), "src"))
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    for name in ("sanity_stop", "sanity_cruise"):
+        assert (tmp_path / "runs" / name / "seed_0" / "run.json").exists(), name

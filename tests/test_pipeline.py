@@ -32,3 +32,29 @@ def test_smoke_sweep_runs_end_to_end_and_resumes(tmp_path):
     assert a["stage1"] == b["stage1"] and a["dataset"] == b["dataset"]
     second = _run(tmp_path)
     assert second.returncode == 0 and second.stdout.count("skipping") == 2
+
+
+LOCK_SCRIPT = r'''
+import os, sys, time
+sys.path.insert(0, {src!r})
+from drif.pipeline import build_once
+target, done, log = {target!r}, {done!r}, {log!r}
+def build():
+    with open(log, "a") as f:
+        f.write(f"{{os.getpid()}}\n")
+    time.sleep(1.0)                       # a slow build: the other job must wait, not build again
+    tmp = done + ".tmp"
+    open(tmp, "w").write("ok")
+    os.replace(tmp, done)
+print("reused" if build_once(target, done, build) else "built")
+'''
+
+
+def test_the_cache_lock_holds_under_two_concurrent_jobs(tmp_path):
+    script = tmp_path / "job.py"
+    script.write_text(LOCK_SCRIPT.format(src=os.path.join(ROOT, "src"), target=str(tmp_path / "artifact"),
+                                         done=str(tmp_path / "artifact.done"), log=str(tmp_path / "builds.log")))
+    procs = [subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = sorted(p.communicate(timeout=60)[0].strip() for p in procs)
+    assert outs == ["built", "reused"]
+    assert len((tmp_path / "builds.log").read_text().split()) == 1

@@ -30,6 +30,18 @@ def _log(msg: str) -> None:
     print(f"[drif] {msg}", flush=True)
 
 
+def build_once(target: str, done: str, build) -> bool:
+    """Run ``build()`` unless ``done`` exists, under a file lock on ``target``: concurrent jobs
+    that need the same artifact build it once (the others wait, then reuse). Returns True if
+    it was reused. ``build`` must write its outputs atomically (temporary path, then rename)."""
+    os.makedirs(os.path.dirname(os.path.abspath(target)), exist_ok=True)
+    with FileLock(target + ".lock"):
+        if os.path.exists(done):
+            return True
+        build()
+        return False
+
+
 def frame_config(cfg):
     from drif.dataset import FrameConfig
     from drif.risk import RiskConfig
@@ -76,9 +88,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers))
     did = dataset_id(ccfg)
     ds_root = os.path.join(cache, "datasets", did)
-    with FileLock(ds_root + ".lock"):
-        reused = os.path.exists(os.path.join(ds_root, "manifest.json"))
-        collect(ccfg, os.path.join(cache, "datasets"), progress)
+    reused = build_once(ds_root, os.path.join(ds_root, "manifest.json"),
+                        lambda: collect(ccfg, os.path.join(cache, "datasets"), progress))
     _log(f"dataset {did}: {'reused' if reused else 'collected'}")
     times["collect"] = round(time.time() - t, 1)
     # ---- labels
@@ -88,9 +99,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     os.makedirs(lab_root, exist_ok=True)
     from drif.dataset import cache_id
     lab_dir = os.path.join(lab_root, cache_id(ds_root, fcfg))
-    with FileLock(lab_dir + ".lock"):
-        reused = os.path.exists(os.path.join(lab_dir, "index.json"))
-        build_label_cache(ds_root, fcfg, lab_root, int(cfg.data.workers), progress)
+    reused = build_once(lab_dir, os.path.join(lab_dir, "index.json"),
+                        lambda: build_label_cache(ds_root, fcfg, lab_root, int(cfg.data.workers), progress))
     _log(f"labels {os.path.basename(lab_dir)}: {'reused' if reused else 'built'}")
     times["label"] = round(time.time() - t, 1)
     frames = CachedFrames(lab_dir)
@@ -103,18 +113,15 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     key = stage1_key(cfg, did)
     s1 = os.path.join(cache, "stage1", config_digest(key))
     s1_final = os.path.join(s1, "final.pt")
-    os.makedirs(os.path.dirname(s1), exist_ok=True)
-    with FileLock(s1 + ".lock"):
-        if os.path.exists(s1_final):
-            _log(f"stage 1 {os.path.basename(s1)}: reused")
-        else:
-            model, mc = build_model(cfg, in_ch)
-            meta = _meta(cfg, in_ch, mc, key)
-            init = "resume" if os.path.exists(os.path.join(s1, "last.pt")) else "scratch"
-            _log(f"stage 1 {os.path.basename(s1)}: training ({'resuming' if init == 'resume' else 'from scratch'})")
-            train_stage(1, model, train_data, val_data, frames.grid, mc["heads"],
-                        OmegaConf.to_container(cfg.train.stage1, resolve=True), lw, s1, meta, init, False,
-                        int(cfg.seed), cfg.train.device, progress)
+    def train1():
+        model, mc = build_model(cfg, in_ch)
+        init = "resume" if os.path.exists(os.path.join(s1, "last.pt")) else "scratch"
+        _log(f"stage 1 {os.path.basename(s1)}: training ({'resuming' if init == 'resume' else 'from scratch'})")
+        train_stage(1, model, train_data, val_data, frames.grid, mc["heads"],
+                    OmegaConf.to_container(cfg.train.stage1, resolve=True), lw, s1, _meta(cfg, in_ch, mc, key), init,
+                    False, int(cfg.seed), cfg.train.device, progress)
+    if build_once(s1, s1_final, train1):
+        _log(f"stage 1 {os.path.basename(s1)}: reused")
     times["stage1"] = round(time.time() - t, 1)
     # ---- stage 2 (this run)
     t = time.time()
