@@ -8,8 +8,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def _run(tmp, *args):
-    cmd = [sys.executable, "-m", "drif.run", "-m", "+ablation=drif,wo_risk", "scale=smoke", "bench.n_routes=2",
+def _run(tmp, *args, variants="drif,wo_risk"):
+    cmd = [sys.executable, "-m", "drif.run", "-m", f"+ablation={variants}", "scale=smoke", "bench.n_routes=2",
            "bench.scenarios=[HardBrake,SignalizedJunction]", "data.train_routes=3", "data.stride=3",
            f"paths.results={tmp}/results", f"paths.cache={tmp}/cache", "progress=false", *args]
     env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
@@ -58,3 +58,14 @@ def test_the_cache_lock_holds_under_two_concurrent_jobs(tmp_path):
     outs = sorted(p.communicate(timeout=60)[0].strip() for p in procs)
     assert outs == ["built", "reused"]
     assert len((tmp_path / "builds.log").read_text().split()) == 1
+
+
+def test_figures_from_a_trained_smoke_run(tmp_path):
+    """Fig. 4 (risk fields) and a closed-loop GIF from the smoke sweep's run."""
+    r = _run(tmp_path, variants="drif")
+    assert r.returncode == 0, r.stderr[-2000:]
+    from drif.figures import draw_animation, draw_risk_fields
+    run = str(tmp_path / "results" / "runs" / "drif" / "seed_0")
+    png = draw_risk_fields(run, str(tmp_path / "rf.png"), types=["OnRampMerge", "LaneDrop", "HighwayExit"])
+    gif = draw_animation(run, "HardBrake", str(tmp_path / "a.gif"), max_frames=5, every=2)
+    assert os.path.getsize(png) > 10_000 and os.path.getsize(gif) > 1_000

@@ -85,6 +85,124 @@ def draw_label_generation(frame: dict, grid, out: str, n_pairs: int = 12, seed: 
     return out
 
 
+def _run_artifacts(run: str) -> dict:
+    p = os.path.join(run, "run.json")
+    if not os.path.exists(p):
+        raise SystemExit(f"drif.figures: {p} not found; run the variant first (python -m drif.run +ablation=drif)")
+    import json
+    with open(p) as f:
+        art = json.load(f)["provenance"].get("artifacts")
+    if not art:
+        raise SystemExit(f"drif.figures: {run} is not a learned variant (no checkpoints)")
+    return art
+
+
+def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
+    """The paper's Fig. 4: BEV input, predicted risk heatmap, planned and expert trajectories,
+    for frames from several scenario types (held-out frames of the run's label cache)."""
+    import torch
+    from drif.agents.drif_agent import DRiFAgent
+    from drif.collect import read_manifest
+    from drif.dataset import CachedFrames
+    art = _run_artifacts(run)
+    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"))
+    frames = CachedFrames(art["labels"])
+    man = read_manifest(art["dataset"])
+    from drif.collect import load_shard
+    scen = []
+    for entry in man["shards"]:
+        scen += [r["scenario"] for r in load_shard(art["dataset"], entry, verify=False)["routes"]]
+    starts = np.concatenate([[0], np.cumsum(frames.meta["routes"])])
+    types = types or ["CutIn", "HardBrake", "OnRampMerge", "RedLightRunner", "RoundaboutYield", "StoppedVehicle"]
+    picks = []
+    for t_ in types:
+        ks = [k for k, s in enumerate(scen) if s == t_][:per_type]
+        for k in ks:
+            picks.append((t_, int((starts[k] + starts[k + 1]) // 2)))
+    if not picks:
+        raise SystemExit("drif.figures: none of the scenario types is in the dataset")
+    g = frames.grid
+    ext = (g.y_min, g.y_max, g.x_min, g.x_max)
+    fig, axes = plt.subplots(2, len(picks), figsize=(3.0 * len(picks), 8.5), squeeze=False)
+    for c, (t_, i) in enumerate(picks):
+        x = frames[i]
+        with torch.no_grad():
+            o = agent.model(torch.tensor(x["bev"][None]), torch.tensor(x["ego"][None]), with_aux=False)
+        axes[0, c].imshow(bev_image(x["bev"], x["static"]), extent=ext)
+        axes[0, c].set_title(t_, fontsize=9)
+        ax = axes[1, c]
+        if "risk" in o:
+            r = o["risk"][0].numpy()
+            ax.imshow(bev_image(x["bev"]) * 0.35, extent=ext)
+            ax.imshow(r, extent=ext, cmap="inferno", alpha=0.75)
+        else:
+            ax.imshow(bev_image(x["bev"], x["static"]), extent=ext)
+            ax.text(0, 60, "no risk head", color="w", ha="center")
+        wp = o["waypoints"][0].numpy()
+        for a in (axes[0, c], ax):
+            a.plot(np.r_[0, x["waypoints"][:, 1]], np.r_[0, x["waypoints"][:, 0]], "-", c="lime", lw=2, label="expert")
+            a.plot(np.r_[0, wp[:, 1]], np.r_[0, wp[:, 0]], "--", c="cyan", lw=2, label="planned")
+            a.set_xticks([])
+            a.set_yticks([])
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    axes[0, 0].set_ylabel("BEV input")
+    axes[1, 0].set_ylabel("predicted risk field")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    tmp = out + ".tmp.png"
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    os.replace(tmp, out)
+    return out
+
+
+def draw_animation(run: str, scenario: str, out: str, max_frames: int = 120, every: int = 3) -> str:
+    """A closed-loop GIF of one route of ``scenario``: BEV input with the risk overlay and the plan."""
+    import torch
+    from PIL import Image
+    from drif.agents.drif_agent import DRiFAgent
+    from drif.control import Controller
+    from drif.sim.env import DrifEnv
+    from drif.sim.routes import make_suite
+    art = _run_artifacts(run)
+    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"))
+    route = make_suite(2024, 220, scenarios=[scenario])[0]
+    env = DrifEnv(config={"route": route, "sensor": agent.sensor})
+    agent.reset(route)
+    ctl = Controller()
+    obs, done, imgs = env.observe(), False, []
+    g = agent.sensor["grid"]
+    ext = (g.y_min, g.y_max, g.x_min, g.x_max)
+    k = 0
+    while not done and len(imgs) < max_frames:
+        o = agent.act(obs)
+        if k % every == 0:
+            fig, ax = plt.subplots(figsize=(2.4, 3.6), dpi=70)
+            ax.imshow(bev_image(obs["bev"]), extent=ext)
+            if "risk" in agent.last:
+                ax.imshow(agent.last["risk"], extent=ext, cmap="inferno", alpha=0.55)
+            wp = o["waypoints"]
+            ax.plot(np.r_[0, wp[:, 1]], np.r_[0, wp[:, 0]], "-", c="cyan", lw=2)
+            ax.set_title(f"{scenario}  t={env.t:4.1f}s  v={env.vehicle.speed:4.1f}", fontsize=8)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            fig.tight_layout()
+            fig.canvas.draw()
+            imgs.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]))
+            plt.close(fig)
+        obs, _, done, _, _ = env.step(ctl(o["waypoints"], env.vehicle.speed, o["target_speed"]))
+        k += 1
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    tmp = out + ".tmp.gif"
+    imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=100 * every, loop=0)
+    os.replace(tmp, out)
+    return out
+
+
+ABILITY_SCENARIOS = {"Merge": "OnRampMerge", "Overtake": "StoppedVehicle", "EmgBrake": "HardBrake",
+                     "GiveWay": "EmergencyVehicle", "TSign": "SignalizedJunction"}
+
+
 def main(argv=None):
     from drif.collect import CollectConfig, collect, dataset_id
     from drif.dataset import FrameConfig, ShardDataset
@@ -97,7 +215,21 @@ def main(argv=None):
                     help="frame index (default: the frame, of every 5th, with the most R1+R2 candidates)")
     lg.add_argument("--cache", default="cache/datasets")
     lg.add_argument("--out", default="results/figures/label_generation.png")
+    rf = sub.add_parser("risk_fields", help="qualitative risk fields of a trained run (the paper's Fig. 4)")
+    rf.add_argument("--run", default="results/runs/drif/seed_0")
+    rf.add_argument("--out", default="results/figures/risk_fields.png")
+    an = sub.add_parser("animation", help="closed-loop GIFs with the risk overlay, one route per ability")
+    an.add_argument("--run", default="results/runs/drif/seed_0")
+    an.add_argument("--abilities", nargs="*", default=list(ABILITY_SCENARIOS))
+    an.add_argument("--out-dir", default="results/figures")
     a = ap.parse_args(argv)
+    if a.what == "risk_fields":
+        print(draw_risk_fields(a.run, a.out))
+        return
+    if a.what == "animation":
+        for ab in a.abilities:
+            print(draw_animation(a.run, ABILITY_SCENARIOS[ab], os.path.join(a.out_dir, f"closed_loop_{ab}.gif")))
+        return
     root = a.dataset
     if root is None:
         cfg = CollectConfig(n_routes=1, stride=2, scenarios=(a.scenario,), workers=1)
