@@ -10,6 +10,8 @@ from typing import Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
+from drif.sensor import GridConfig
+
 AGENTS = ("drif", "expert", "sanity_stop", "sanity_cruise")
 
 
@@ -30,21 +32,12 @@ class ScaleConfig:
 
 
 @dataclass
-class GridCfg:
-    x_min: float = -16.0
-    x_max: float = 64.0
-    y_min: float = -24.0
-    y_max: float = 24.0
-    res: float = 1.0
-
-
-@dataclass
 class DataConfig:
     train_routes: int = "${scale.train_routes}"  # type: ignore[assignment]
     stride: int = 2                   # log every 2nd tick (5 Hz)
     frames: int = 4                   # 1 or 4 LiDAR sweeps in the input
     risk_sources: List[str] = field(default_factory=lambda: ["R1", "R2", "R3"])
-    grid: GridCfg = field(default_factory=GridCfg)
+    grid: GridConfig = field(default_factory=lambda: GridConfig(res=1.0))   # 1 m cells for CPU training
     val_fraction: float = 0.1
     workers: int = 0
 

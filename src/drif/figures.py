@@ -16,6 +16,16 @@ CLASS_COLORS = {0: "#9e9e9e", 1: "#4c9be8", 2: "#f5a623", 3: "#e8384f"}
 CLASS_LABELS = {0: "none", 1: "R3 occupancy", 2: "R2 corridor", 3: "R1 overlap"}
 
 
+def save_figure(fig, out: str, dpi: int = 100) -> str:
+    """Write atomically (temporary file, then rename) and close the figure."""
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    tmp = out + ".tmp.png"
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    os.replace(tmp, out)
+    return out
+
+
 def bev_image(bev: np.ndarray, static: np.ndarray | None = None) -> np.ndarray:
     """RGB picture of the sensor tensor (and the static map underneath, if given)."""
     h, w = bev.shape[1:]
@@ -77,12 +87,7 @@ def draw_label_generation(frame: dict, grid, out: str, n_pairs: int = 12, seed: 
         a.set_xlim(grid.y_min, grid.y_max)
         a.set_ylim(grid.x_min, grid.x_max)
     fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    tmp = out + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, out)
-    return out
+    return save_figure(fig, out, 110)
 
 
 def _run_artifacts(run: str) -> dict:
@@ -148,12 +153,7 @@ def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
     axes[0, 0].set_ylabel("BEV input")
     axes[1, 0].set_ylabel("predicted risk field")
     fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    tmp = out + ".tmp.png"
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, out)
-    return out
+    return save_figure(fig, out, 100)
 
 
 def draw_animation(run: str, scenario: str, out: str, max_frames: int = 120, every: int = 3) -> str:

@@ -189,10 +189,8 @@ def bar_chart(table, columns, title, path):
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, path)
+    from drif.figures import save_figure
+    save_figure(fig, path, 100)
 
 
 def report(results: str = "results", ablations: str = "ablations", readme: str | None = "README.md") -> dict:
