@@ -108,11 +108,3 @@ def evaluate(routes: list[dict], make_agent: AgentFactory, workers: int = 0,
              progress: bool = True, desc: str = "routes") -> list[dict]:
     """Run every route; returns the logs in suite order. ``workers`` 0 = all cores."""
     return parallel_map(functools.partial(run_route, make_agent=make_agent), routes, workers, progress, desc, "route")
-
-
-def evaluate_to(out_dir: str, routes: list[dict], make_agent: AgentFactory, workers: int = 0,
-                progress: bool = True) -> dict:
-    """Evaluate and write route_records.json, routes.csv and metrics.json (last) to ``out_dir``."""
-    os.makedirs(out_dir, exist_ok=True)
-    logs = evaluate(routes, make_agent, workers, progress)
-    return scoring.write_outputs(out_dir, logs)

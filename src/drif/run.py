@@ -49,15 +49,13 @@ def validate(cfg: DictConfig) -> None:
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:
-    from drif.sim.routes import make_suite, read_suite, smoke_suite
+    from drif.sim.routes import make_suite, read_suite
     if cfg.bench.suite_file:
         if not os.path.exists(cfg.bench.suite_file):
             raise ConfigError(f"bench.suite_file {cfg.bench.suite_file!r} does not exist; "
                               "write one with drif.sim.routes.write_suite or leave it unset")
         routes = read_suite(cfg.bench.suite_file)
-    elif cfg.scale.name == "smoke" and cfg.bench.n_routes == 14 and not cfg.bench.scenarios:
-        routes = smoke_suite(cfg.bench.seed)
-    else:
+    else:                                     # smoke's 14 routes are one per scenario type
         routes = make_suite(cfg.bench.seed, cfg.bench.n_routes,
                             scenarios=list(cfg.bench.scenarios) if cfg.bench.scenarios else None)
     return routes
