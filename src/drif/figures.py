@@ -104,7 +104,7 @@ def _run_artifacts(run: str) -> dict:
 
 def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
     """The paper's Fig. 4: BEV input, predicted risk heatmap, planned and expert trajectories,
-    for frames from several scenario types (held-out frames of the run's label cache)."""
+    for frames from several scenario types (frames of the run's label cache, training routes included)."""
     import torch
     from drif.agents.drif_agent import DRiFAgent
     from drif.collect import read_manifest
