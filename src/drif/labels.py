@@ -75,27 +75,22 @@ class MapRaster:
 def aux_targets(grid: GridConfig, pose, agents: np.ndarray, static: np.ndarray, light_xy: list,
                 true_ranges: np.ndarray) -> dict:
     """Stage-1 targets. ``agents`` (N, 7): x, y, yaw, length, width, vx, vy in world coordinates."""
-    h, w = grid.shape
-    heat = np.zeros((h, w), np.float32)
-    reg = np.zeros((6, h, w), np.float32)      # length, width, sin, cos, vx, vy (ego frame) at centres
+    from drif.dataset import render_aux
     sem = np.where(static > 0, 1, 0).astype(np.int64)
     cc = grid.cell_centers()
+    rows = np.zeros((0, 8), np.float32)
     if len(agents):
         c_ego = to_ego(agents[:, :2], pose)
         yaw = agents[:, 2] - pose[2]
         cs, sn = np.cos(pose[2]), np.sin(pose[2])
         v_ego = np.stack([agents[:, 5] * cs + agents[:, 6] * sn, -agents[:, 5] * sn + agents[:, 6] * cs], 1)
-        r, c, ok = grid.index(c_ego)
-        for k in np.flatnonzero(ok):
-            sig = max(1.0, 0.25 * agents[k, 3] / grid.res)
-            d2 = ((cc[..., 0] - c_ego[k, 0]) ** 2 + (cc[..., 1] - c_ego[k, 1]) ** 2) / grid.res ** 2
-            heat = np.maximum(heat, np.exp(-d2 / (2 * sig * sig)))
-            reg[:, r[k], c[k]] = (agents[k, 3], agents[k, 4], np.sin(yaw[k]), np.cos(yaw[k]), v_ego[k, 0], v_ego[k, 1])
-        for k in range(len(agents)):            # vehicle footprints (hidden ones too: ground truth)
-            d = cc - c_ego[k]
-            lon = d[..., 0] * np.cos(yaw[k]) + d[..., 1] * np.sin(yaw[k])
-            lat = -d[..., 0] * np.sin(yaw[k]) + d[..., 1] * np.cos(yaw[k])
-            sem[(np.abs(lon) <= agents[k, 3] / 2) & (np.abs(lat) <= agents[k, 4] / 2)] = 2
+        rows = np.concatenate([np.ones((len(agents), 1)), c_ego, yaw[:, None], agents[:, 3:5], v_ego], 1)
+    heat, reg = render_aux(rows, grid)          # the same renderer the label cache uses at load time
+    for k in range(len(agents)):                # vehicle footprints (hidden ones too: ground truth)
+        d = cc - c_ego[k]
+        lon = d[..., 0] * np.cos(yaw[k]) + d[..., 1] * np.sin(yaw[k])
+        lat = -d[..., 0] * np.sin(yaw[k]) + d[..., 1] * np.cos(yaw[k])
+        sem[(np.abs(lon) <= agents[k, 3] / 2) & (np.abs(lat) <= agents[k, 4] / 2)] = 2
     for xy in light_xy:
         p = to_ego(np.asarray(xy)[None], pose)[0]
         r, c, ok = grid.index(p[None] + np.stack([np.zeros(9), np.linspace(-1.6, 1.6, 9)], 1))
