@@ -39,7 +39,7 @@ def rate(model, heads, grid, get_batch, n_batches):
     n = 0
     for k in range(n_batches):
         b = get_batch(k)
-        out = model(b["bev"], b["ego"], with_aux=False)
+        out = model(b["bev"], b["ego"], outputs={"plan", "static", "risk"})
         loss = sum(compute_losses(out, b, heads, grid, 2, False).values())
         opt.zero_grad()
         loss.backward()
@@ -89,9 +89,9 @@ def main():
     with torch.no_grad():
         for _ in range(50):
             t = time.perf_counter()
-            model(x["bev"][:1], x["ego"][:1], with_aux=False)
+            model(x["bev"][:1], x["ego"][:1], outputs={"plan"})
             ts.append(1000 * (time.perf_counter() - t))
-    print(f"inference: {statistics.median(ts):.1f} ms per closed-loop step (median of 50, batch 1, 1 thread)")
+    print(f"inference: {statistics.median(ts):.1f} ms per closed-loop step (median of 50, batch 1, 1 thread, planning head only)")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import synthetic
 from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
 from drif.pipeline import build_model, stage1_key
 from drif.sensor import GridConfig
-from drif.train import config_digest, to_torch, train_stage
+from drif.train import config_digest, stage_outputs, to_torch, train_stage
 from test_config import ABLATIONS, _compose
 
 LEARNED = [a for a in ABLATIONS if a not in ("expert", "sanity_stop", "sanity_cruise")]
@@ -54,7 +54,7 @@ def test_a_few_steps_overfit():
     opt = torch.optim.Adam(model.parameters(), 1e-3)
     first = None
     for step in range(40):
-        out = model(batch["bev"], batch["ego"], with_aux=False)
+        out = model(batch["bev"], batch["ego"], outputs={"plan", "static", "risk"})
         losses = compute_losses(out, batch, mc["heads"], GRID, 2, False)
         loss = sum(losses.values())
         first = first if first is not None else {k: float(v.detach()) for k, v in losses.items()}
@@ -70,12 +70,15 @@ def test_a_few_steps_overfit():
 def test_every_variant_instantiates_and_trains_one_step(name):
     cfg = _cfg(name)
     in_ch = int(cfg.data.frames) + 6
-    model, mc = build_model(cfg, in_ch)
     batch = to_torch(synthetic.items(2, in_ch, GRID), "cpu")
-    assert ("static" in model.heads) == (cfg.model.heads.static is not None)
-    assert ("risk" in model.heads) == (cfg.model.heads.risk is not None)
     for stage in (1, 2):
-        out = model(batch["bev"], batch["ego"], with_aux=stage == 1 or cfg.train.stage2_aux)
+        model, mc = build_model(cfg, in_ch, stage=stage)
+        if stage == 1:
+            assert model.heads == {"aux"}
+        else:
+            assert ("static" in model.heads) == (cfg.model.heads.static is not None)
+            assert ("risk" in model.heads) == (cfg.model.heads.risk is not None)
+        out = model(batch["bev"], batch["ego"], outputs=stage_outputs(model.heads, stage, bool(cfg.train.stage2_aux)))
         losses = compute_losses(out, batch, mc["heads"], GRID, stage, bool(cfg.train.stage2_aux))
         loss = sum(losses.values())
         assert torch.isfinite(loss)

@@ -2,6 +2,6 @@
 name: default
 eval_routes: 220
 train_routes: 220
-stage1_epochs: 4
-stage2_epochs: 6
+stage1_epochs: 3
+stage2_epochs: 2
 batch_size: 32

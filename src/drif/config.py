@@ -26,8 +26,8 @@ class ScaleConfig:
     name: str = "default"
     eval_routes: int = 220            # routes of the evaluation suite (smoke: one per scenario type)
     train_routes: int = 220           # training routes the expert drives for data
-    stage1_epochs: int = 4
-    stage2_epochs: int = 6
+    stage1_epochs: int = 3
+    stage2_epochs: int = 2
     batch_size: int = 32
 
 

@@ -34,7 +34,7 @@ def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = 
         env = DrifEnv(config={"route": route, "sensor": getattr(agent, "sensor", None)})
         agent.reset(route)
         ctl = Controller()
-        obs = env.observe()
+        obs = env.initial_obs
         done = False
         while not done:
             out = agent.act(obs, env.privileged() if agent.privileged else None)

@@ -132,7 +132,8 @@ def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
     for c, (t_, i) in enumerate(picks):
         x = frames[i]
         with torch.no_grad():
-            o = agent.model(torch.tensor(x["bev"][None]), torch.tensor(x["ego"][None]), with_aux=False)
+            o = agent.model(torch.tensor(x["bev"][None]), torch.tensor(x["ego"][None]),
+                            outputs={"plan", "risk"})
         axes[0, c].imshow(bev_image(x["bev"], x["static"]), extent=ext)
         axes[0, c].set_title(t_, fontsize=9)
         ax = axes[1, c]
@@ -165,12 +166,12 @@ def draw_animation(run: str, scenario: str, out: str, max_frames: int = 120, eve
     from drif.sim.env import DrifEnv
     from drif.sim.routes import make_suite
     art = _run_artifacts(run)
-    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"))
+    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"), outputs=("plan", "risk"))
     route = make_suite(2024, 220, scenarios=[scenario])[0]
     env = DrifEnv(config={"route": route, "sensor": agent.sensor})
     agent.reset(route)
     ctl = Controller()
-    obs, done, imgs = env.observe(), False, []
+    obs, done, imgs = env.initial_obs, False, []
     g = agent.sensor["grid"]
     ext = (g.y_min, g.y_max, g.x_min, g.x_max)
     k = 0

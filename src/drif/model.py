@@ -3,6 +3,7 @@ point, and four heads, each built only when its config is present.
 
     F_t = Phi(o_t, s_t, c_t, p_t)          encoder (small CNN or ResNet-style) + FiLM conditioning
     aux    (stage 1): CenterNet heatmap + boxes, BEV semantics, range per ray
+           (the stage-1 model is the encoder and this head only; stage 2 adds the others)
     static: K-class map logits M_hat (H x W)
     risk:   scalar map R_hat_dyn (H x W)
     plan:   T waypoints (+ target speed)
@@ -83,21 +84,28 @@ class DRiFModel(nn.Module):
             self.static = DenseHead(d, heads["static"].get("classes", 5))
         if "risk" in self.heads:
             self.risk = DenseHead(d, 1)
-        t = heads["plan"].get("n_waypoints", 8)
-        self.n_wp = t
-        self.plan = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten())
-        self.plan_mlp = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True), nn.Linear(256, 2 * t + 1))
+        if "plan" in self.heads:
+            t = heads["plan"].get("n_waypoints", 8)
+            self.n_wp = t
+            self.plan = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten())
+            self.plan_mlp = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True),
+                                          nn.Linear(256, 2 * t + 1))
 
-    def forward(self, bev, ego, with_aux: bool = True):
+    def forward(self, bev, ego, outputs=None):
+        """The outputs of the heads named in ``outputs`` (default: every head the model has).
+        Heads not asked for are not computed: closed loop asks for ``{"plan"}`` only."""
+        want = self.heads if outputs is None else self.heads & set(outputs)
         size = bev.shape[-2:]
         f = self.enc(bev, ego)
-        p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
-        out = {"waypoints": p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), "target_speed": p[:, -1]}
-        if "static" in self.heads:
+        out = {}
+        if "plan" in want:
+            p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
+            out["waypoints"], out["target_speed"] = p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), p[:, -1]
+        if "static" in want:
             out["static"] = self.static(f, size)
-        if "risk" in self.heads:
+        if "risk" in want:
             out["risk"] = self.risk(f, size)[:, 0]
-        if "aux" in self.heads and with_aux:
+        if "aux" in want:
             a = self.aux_dense(f, size)
             out["aux"] = {"heatmap": a[:, 0], "boxes": a[:, 1:7], "semantic": a[:, 7:11], "range": self.aux_range(f)}
         return out

@@ -23,7 +23,7 @@ from omegaconf import OmegaConf
 
 from drif.train import config_digest
 
-VERSION = 1
+VERSION = 2
 
 
 def _log(msg: str) -> None:
@@ -67,11 +67,16 @@ def split(n_routes_frames: list[int], val_fraction: float) -> tuple[np.ndarray, 
     return np.arange(starts[cut]), np.arange(starts[cut], starts[-1])
 
 
-def build_model(cfg, in_ch: int, ego_dim: int = 11):
-    """The model for ``cfg``, initialised from ``cfg.seed`` (so runs are reproducible)."""
+def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
+    """The model for ``cfg``, initialised from ``cfg.seed`` (so runs are reproducible).
+
+    ``stage=1`` builds the stage-1 model: the encoder and the aux head only, so the shared
+    stage-1 checkpoint holds nothing that depends on which variant happened to build it."""
     import torch
     from drif.model import DRiFModel
     c = OmegaConf.to_container(cfg.model, resolve=True)
+    if stage == 1:
+        c["heads"] = {"aux": c["heads"]["aux"]}
     torch.manual_seed(int(cfg.seed))
     return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"]), c
 
@@ -114,7 +119,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     s1 = os.path.join(cache, "stage1", config_digest(key))
     s1_final = os.path.join(s1, "final.pt")
     def train1():
-        model, mc = build_model(cfg, in_ch)
+        model, mc = build_model(cfg, in_ch, stage=1)
         init = "resume" if os.path.exists(os.path.join(s1, "last.pt")) else "scratch"
         _log(f"stage 1 {os.path.basename(s1)}: training ({'resuming' if init == 'resume' else 'from scratch'})")
         train_stage(1, model, train_data, val_data, frames.grid, mc["heads"],

@@ -58,6 +58,14 @@ def _save(obj, path):
 
 
 # ------------------------------------------------------------------------------ metrics
+def stage_outputs(heads: set, stage: int, stage2_aux: bool) -> set:
+    """The heads a stage trains (and computes): aux in stage 1; the rest, plus aux if
+    ``stage2_aux``, in stage 2."""
+    if stage == 1:
+        return {"aux"} & set(heads)
+    return set(heads) - ({"aux"} if not stage2_aux else set())
+
+
 @torch.no_grad()
 def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> dict:
     """Validation: waypoint ADE/FDE, static-map mIoU, risk pair-ordering accuracy, detection F1."""
@@ -68,12 +76,13 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
     tp = fp = fn = 0.0
     for k in range(0, len(data), batch_size):
         b = to_torch([data[i] for i in range(k, min(k + batch_size, len(data)))], device)
-        out = model(b["bev"], b["ego"])
-        d = (out["waypoints"] - b["waypoints"]).norm(dim=-1)
-        v = b["waypoints_valid"]
-        ade += float((d * v).sum() / v.sum().clamp(min=1) * len(d))
-        fde += float(d[:, -1].sum())
-        n += len(d)
+        out = model(b["bev"], b["ego"], outputs=heads)
+        if "waypoints" in out:
+            d = (out["waypoints"] - b["waypoints"]).norm(dim=-1)
+            v = b["waypoints_valid"]
+            ade += float((d * v).sum() / v.sum().clamp(min=1) * len(d))
+            fde += float(d[:, -1].sum())
+            n += len(d)
         if "static" in out:
             kcls = out["static"].shape[1]
             pred = out["static"].argmax(1)
@@ -98,7 +107,7 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
             fp += float((peak & ~near).sum())
             fn += float((gt & ~(torch.nn.functional.max_pool2d(peak[:, None].float(), 3, 1, 1)[:, 0] > 0)).sum())
     model.train()
-    res = {"ADE": ade / max(n, 1), "FDE": fde / max(n, 1)}
+    res = {"ADE": ade / n, "FDE": fde / n} if n else {}
     if inter is not None:
         res["mIoU"] = float((inter / union.clamp(min=1)).mean())
     if pair_n:
@@ -164,6 +173,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[local] if dev.type == "cuda" else None,
                                                         find_unused_parameters=True)   # heads idle in a stage
+    trained = stage_outputs(model.heads, stage, stage2_aux)
     amp = dev.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=amp)
     bs = int(opt_cfg["batch_size"])
@@ -181,7 +191,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         for k in bar:
             b = to_torch([train_data[int(i)] for i in order[k:k + bs]], dev)
             with torch.autocast(dev.type, dtype=torch.float16, enabled=amp):
-                out = net(b["bev"], b["ego"], with_aux=(stage == 1 or stage2_aux))
+                out = net(b["bev"], b["ego"], outputs=trained)
                 losses = compute_losses(out, b, heads_cfg, grid, stage, stage2_aux)
                 loss = sum(loss_weights.get(name, 1.0) * v for name, v in losses.items())
             opt.zero_grad(set_to_none=True)
@@ -196,7 +206,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
                         writer.add_scalar(f"stage{stage}/loss_{n}", float(v.detach()), step)
         sched.step()
         if rank == 0:
-            metrics = evaluate_model(model, val_data, grid, bs, dev, model.heads) if len(val_data) else {}
+            metrics = evaluate_model(model, val_data, grid, bs, dev, trained) if len(val_data) else {}
             row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v.detach()) for n, v in losses.items()}, **metrics}
             new = not os.path.exists(csv_path) or epoch == 0
             with open(csv_path, "w" if epoch == 0 else "a", newline="") as f:

@@ -379,7 +379,8 @@ class DrifEnv(AbstractEnv):
         self.done = False
         self._reset()
         self.define_spaces()
-        return self.observe(), {"events": self.events}
+        self.initial_obs = self.observe()          # the first observation (the constructor resets)
+        return self.initial_obs, {"events": self.events}
 
 
 def _default_route(scenario: str) -> dict:
