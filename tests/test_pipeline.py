@@ -69,3 +69,23 @@ def test_figures_from_a_trained_smoke_run(tmp_path):
     png = draw_risk_fields(run, str(tmp_path / "rf.png"), types=["OnRampMerge", "LaneDrop", "HighwayExit"])
     gif = draw_animation(run, "HardBrake", str(tmp_path / "a.gif"), max_frames=5, every=2)
     assert os.path.getsize(png) > 10_000 and os.path.getsize(gif) > 1_000
+
+
+def _rule(tmp, *args):
+    cmd = [sys.executable, "-m", "drif.run", "+ablation=sanity_stop", "scale=smoke", "bench.n_routes=2",
+           "bench.scenarios=[HardBrake,StopSign]", f"paths.results={tmp}/results", f"paths.cache={tmp}/cache",
+           "progress=false", *args]
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300, cwd=tmp)
+
+
+def test_evaluations_are_content_addressed_and_a_changed_config_is_not_skipped(tmp_path):
+    a = _rule(tmp_path, "seed=0")
+    b = _rule(tmp_path, "seed=1")                      # a rule-based agent does not depend on the seed
+    assert a.returncode == 0 and b.returncode == 0, a.stderr[-2000:] + b.stderr[-2000:]
+    assert "evaluating 2 routes" in a.stdout and "reused" in b.stdout and "evaluating" not in b.stdout
+    ra = json.loads((tmp_path / "results/runs/sanity_stop/seed_0/route_records.json").read_text())
+    rb = json.loads((tmp_path / "results/runs/sanity_stop/seed_1/route_records.json").read_text())
+    assert ra == rb
+    c = _rule(tmp_path, "seed=0", "bench.scenarios=[HardBrake,CutIn]")   # same folder, other config
+    assert c.returncode == 2 and "another config" in c.stderr and "force=true" in c.stderr

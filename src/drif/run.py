@@ -72,6 +72,22 @@ def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) ->
     return hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
 
 
+EVAL_VERSION = 1
+
+
+def eval_key(routes: list[dict], kind: str, ckpt: str | None) -> str:
+    """Content address of a closed-loop evaluation: the suite, the agent kind and, for a learned
+    agent, the bytes of its checkpoint. Rule-based agents do not depend on ``seed``, so their
+    seed-1 and seed-2 rows reuse the seed-0 evaluation."""
+    h = hashlib.sha1(json.dumps({"v": EVAL_VERSION, "kind": kind, "routes": routes}, sort_keys=True,
+                                default=str).encode())
+    if ckpt is not None:
+        with open(ckpt, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+    return h.hexdigest()[:12]
+
+
 def git_sha() -> str | None:
     try:
         return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
@@ -98,6 +114,10 @@ def run(cfg: DictConfig) -> dict:
     if os.path.exists(summary_path) and not cfg.force:
         with open(summary_path) as f:
             summary = json.load(f)
+        old, new = summary["provenance"]["config_hash"], config_hash(cfg)
+        if old != new:
+            raise ConfigError(f"{out} holds a finished run made with another config (hash {old}, now {new}); "
+                              "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
     os.makedirs(out, exist_ok=True)
@@ -118,8 +138,18 @@ def run(cfg: DictConfig) -> dict:
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
-    print(f"[drif] {cfg.name} seed {cfg.seed}: evaluating {len(routes)} routes -> {out}")
-    logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes")
+    ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"])
+    edir = os.path.join(cfg.paths.cache, "eval", ekey)
+    logs_path = os.path.join(edir, "logs.json")
+    if os.path.exists(logs_path) and not cfg.force:
+        print(f"[drif] {cfg.name} seed {cfg.seed}: evaluation {ekey} reused (same agent, same suite)")
+        with open(logs_path) as f:
+            logs = json.load(f)
+    else:
+        print(f"[drif] {cfg.name} seed {cfg.seed}: evaluating {len(routes)} routes -> {out}")
+        logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes")
+        os.makedirs(edir, exist_ok=True)
+        _atomic_text(logs_path, json.dumps(scoring._json_safe(logs)))
     t_eval = time.time() - t0
     metrics = scoring.write_outputs(out, logs)
     summary = {"name": cfg.name, "seed": cfg.seed, "metrics": metrics,
@@ -127,8 +157,8 @@ def run(cfg: DictConfig) -> dict:
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
-                              "artifacts": None if train_info is None else
-                              {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2")},
+                              "artifacts": dict({"eval": edir}, **({} if train_info is None else
+                                                {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2")})),
                               "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
     _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
