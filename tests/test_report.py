@@ -19,7 +19,7 @@ def fake_run(results, name, seed, scores):
     with open(os.path.join(d, "route_records.json"), "w") as f:
         json.dump({"_checkpoint": {"records": recs}}, f)
     with open(os.path.join(d, "run.json"), "w") as f:
-        json.dump({"metrics": m}, f)
+        json.dump({"metrics": m, "provenance": {"wall_time_s": {"stage2": 10.0, "eval": 5.0 + seed}}}, f)
 
 
 def test_mean_ci_is_a_t_interval():
@@ -49,5 +49,10 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     for ext in ("md", "tex", "csv"):
         assert (tmp_path / "results" / "tables" / f"table1.{ext}").exists()
     assert (tmp_path / "results" / "figures" / "supervision.png").exists()
+    extra = (tmp_path / "results" / "tables" / "seed_spread_and_wall_time.md").read_text()
+    ds = [json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]["DS"] for k in range(3)]
+    assert f"| drif | {ds[0]:.2f}, {ds[1]:.2f}, {ds[2]:.2f} | {np.mean(ds):.2f} | {np.std(ds, ddof=1):.2f}" in extra
+    assert "- drif - absolute: +3.37" in extra                    # the paper's gap, 88.78 - 85.41
+    assert "| drif | 2 |  |  |  | 10 | 7 | 17 |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
     text = readme.read_text()
     assert "old" not in text and "Table I" in text and text.endswith("y\n")

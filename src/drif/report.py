@@ -222,6 +222,11 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
             bar_chart(table, columns, caption, os.path.join(results, "figures", f"{key}.png"))
         md_all.append(r["md"])
         out[key] = table
+    paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
+                **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
+    extra = seed_spread(runs, paper_ds) + "\n" + wall_times(results)
+    _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
+    md_all.append(extra)
     if readme and os.path.exists(readme):
         with open(readme) as f:
             text = f.read()
@@ -230,6 +235,62 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
             new = text[: text.index(a) + len(a)] + "\n" + "\n".join(md_all) + "\n" + text[text.index(b):]
             _write(readme, new)
     return out
+
+
+def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
+    """Is the default scale big enough? DS per seed of every variant with two or more seeds,
+    next to the DS gaps the paper reports between the rows its claims compare."""
+    md = io.StringIO()
+    md.write("**Seed-to-seed spread of DS** (same suite, same data; seeds change initialisation, "
+             "data order and stage 1)\n\n| Setting | DS per seed | mean | std | max - min |\n|---|---|---|---|---|\n")
+    spread = {}
+    for name in sorted(runs):
+        ds = [runs[name][k]["metrics"]["DS"] for k in sorted(runs[name])]
+        if len(ds) < 2:
+            continue
+        spread[name] = float(np.std(ds, ddof=1))
+        md.write(f"| {name} | " + ", ".join(f"{v:.2f}" for v in ds) +
+                 f" | {np.mean(ds):.2f} | {spread[name]:.2f} | {max(ds) - min(ds):.2f} |\n")
+    if not spread:
+        md.write("| (no variant has two seeds yet) | | | | |\n")
+    ref = spread.get("drif")
+    md.write("\nThe paper's DS gaps between the rows its claims compare"
+             + (f", against `drif`'s seed std ({ref:.2f}):" if ref is not None else " (no `drif` spread yet):") + "\n\n")
+    seen = set()
+    for text, metric, pairs in claims:
+        for a, b in pairs:
+            if (a, b) in seen or a not in paper_rows or b not in paper_rows:
+                continue
+            seen.add((a, b))
+            pa, pb = paper_rows[a], paper_rows[b]
+            if pa is None or pb is None:
+                continue
+            gap = pa - pb
+            judge = "" if ref is None else (f" — {abs(gap) / ref:.1f}x the seed std" if ref > 0 else "")
+            md.write(f"- {a} - {b}: {gap:+.2f}{judge}\n")
+    return md.getvalue()
+
+
+def wall_times(results: str, n_seeds: int = 3) -> str:
+    """Measured wall time of every committed run, per stage, and the sweep total they add up to."""
+    rows, total = [], 0.0
+    for p in sorted(glob.glob(os.path.join(results, "runs", "*", "seed_*", "run.json"))):
+        with open(p) as f:
+            s = json.load(f)
+        w = s.get("provenance", {}).get("wall_time_s") or {}
+        t = sum(float(v) for v in w.values())
+        total += t
+        d = os.path.dirname(p)
+        rows.append((os.path.basename(os.path.dirname(d)), int(os.path.basename(d).split("_")[1]), w, t))
+    md = io.StringIO()
+    md.write("**Wall time per run** (seconds, from each run's provenance; a stage another run already "
+             "built reads as its reuse time)\n\n| run | seed | collect | label | stage1 | stage2 | eval | total |\n"
+             "|---|---|---|---|---|---|---|---|\n")
+    for name, seed, w, t in rows:
+        md.write(f"| {name} | {seed} | " + " | ".join(f"{w[k]:.0f}" if k in w else "" for k in
+                                                        ("collect", "label", "stage1", "stage2", "eval")) + f" | {t:.0f} |\n")
+    md.write(f"\n{len(rows)} runs, {total / 3600:.2f} h ({total / 60:.0f} min) in all.\n")
+    return md.getvalue()
 
 
 def _all(runs, pairs, metric):
