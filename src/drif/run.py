@@ -61,8 +61,17 @@ def suite_for(cfg: DictConfig) -> list[dict]:
     return routes
 
 
+RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.stage1_epochs", "scale.stage2_epochs",
+                      "scale.batch_size")
+
+
 def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) -> str:
+    """Hash of what a run's results depend on: run-control keys are left out, and for a
+    rule-based agent so are the data, model and training settings it never reads (so a new
+    default training schedule does not invalidate the expert row)."""
     c = OmegaConf.to_container(cfg, resolve=True)
+    if c["agent"]["kind"] != "drif":
+        drop = tuple(drop) + RULE_BASED_IGNORES
     for key in drop:
         node = c
         *head, last = key.split(".")
@@ -141,7 +150,7 @@ def run(cfg: DictConfig) -> dict:
     ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"])
     edir = os.path.join(cfg.paths.cache, "eval", ekey)
     logs_path = os.path.join(edir, "logs.json")
-    if os.path.exists(logs_path) and not cfg.force:
+    if os.path.exists(logs_path):            # content-addressed: force=true reruns the run, not a cached eval
         print(f"[drif] {cfg.name} seed {cfg.seed}: evaluation {ekey} reused (same agent, same suite)")
         with open(logs_path) as f:
             logs = json.load(f)
