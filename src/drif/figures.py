@@ -157,7 +157,7 @@ def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
     return save_figure(fig, out, 100)
 
 
-def draw_animation(run: str, scenario: str, out: str, max_frames: int = 120, every: int = 3) -> str:
+def draw_animation(run: str, scenario: str, out: str, max_frames: int = 60, every: int = 4) -> str:
     """A closed-loop GIF of one route of ``scenario``: BEV input with the risk overlay and the plan."""
     import torch
     from PIL import Image
@@ -184,18 +184,20 @@ def draw_animation(run: str, scenario: str, out: str, max_frames: int = 120, eve
                 ax.imshow(agent.last["risk"], extent=ext, cmap="inferno", alpha=0.55)
             wp = o["waypoints"]
             ax.plot(np.r_[0, wp[:, 1]], np.r_[0, wp[:, 0]], "-", c="cyan", lw=2)
+            ax.set_xlim(ext[0], ext[1])
+            ax.set_ylim(ext[2], ext[3])
             ax.set_title(f"{scenario}  t={env.t:4.1f}s  v={env.vehicle.speed:4.1f}", fontsize=8)
             ax.set_xticks([])
             ax.set_yticks([])
             fig.tight_layout()
             fig.canvas.draw()
-            imgs.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]))
+            imgs.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(32, dither=Image.Dither.NONE))
             plt.close(fig)
         obs, _, done, _, _ = env.step(ctl(o["waypoints"], env.vehicle.speed, o["target_speed"]))
         k += 1
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     tmp = out + ".tmp.gif"
-    imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=100 * every, loop=0)
+    imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=100 * every, loop=0, optimize=True)
     os.replace(tmp, out)
     return out
 
