@@ -87,6 +87,8 @@ def test_evaluations_are_content_addressed_and_a_changed_config_is_not_skipped(t
     ra = json.loads((tmp_path / "results/runs/sanity_stop/seed_0/route_records.json").read_text())
     rb = json.loads((tmp_path / "results/runs/sanity_stop/seed_1/route_records.json").read_text())
     assert ra == rb
+    ev = json.loads((tmp_path / "results/runs/sanity_stop/seed_1/run.json").read_text())["provenance"]["evaluation"]
+    assert ev["reused"] and ev["built_in_s"] > 0
     s = _rule(tmp_path, "seed=0", "scale.stage2_epochs=9")  # a setting a rule-based agent never reads
     assert s.returncode == 0 and "skipping" in s.stdout
     f = _rule(tmp_path, "seed=0", "force=true")                # rerun the run; the evaluation stays cached

@@ -277,14 +277,17 @@ def wall_times(results: str, n_seeds: int = 3) -> str:
     for p in sorted(glob.glob(os.path.join(results, "runs", "*", "seed_*", "run.json"))):
         with open(p) as f:
             s = json.load(f)
-        w = s.get("provenance", {}).get("wall_time_s") or {}
+        prov = s.get("provenance", {})
+        w = dict(prov.get("wall_time_s") or {})
+        if (prov.get("evaluation") or {}).get("reused"):
+            w.pop("eval", None)                   # a cached evaluation: its cost is counted where it was built
         t = sum(float(v) for v in w.values())
         total += t
         d = os.path.dirname(p)
         rows.append((os.path.basename(os.path.dirname(d)), int(os.path.basename(d).split("_")[1]), w, t))
     md = io.StringIO()
     md.write("**Wall time per run** (seconds, from each run's provenance; a stage another run already "
-             "built reads as its reuse time)\n\n| run | seed | collect | label | stage1 | stage2 | eval | total |\n"
+             "built reads as its reuse time, a reused evaluation is left blank)\n\n| run | seed | collect | label | stage1 | stage2 | eval | total |\n"
              "|---|---|---|---|---|---|---|---|\n")
     for name, seed, w, t in rows:
         md.write(f"| {name} | {seed} | " + " | ".join(f"{w[k]:.0f}" if k in w else "" for k in

@@ -150,14 +150,20 @@ def run(cfg: DictConfig) -> dict:
     ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"])
     edir = os.path.join(cfg.paths.cache, "eval", ekey)
     logs_path = os.path.join(edir, "logs.json")
-    if os.path.exists(logs_path):            # content-addressed: force=true reruns the run, not a cached eval
+    eval_info = {"key": ekey, "reused": os.path.exists(logs_path)}
+    if eval_info["reused"]:                  # content-addressed: force=true reruns the run, not a cached eval
         print(f"[drif] {cfg.name} seed {cfg.seed}: evaluation {ekey} reused (same agent, same suite)")
         with open(logs_path) as f:
             logs = json.load(f)
+        meta_path = os.path.join(edir, "meta.json")
+        if os.path.exists(meta_path):
+            with open(meta_path) as f:
+                eval_info["built_in_s"] = json.load(f)["wall_s"]
     else:
         print(f"[drif] {cfg.name} seed {cfg.seed}: evaluating {len(routes)} routes -> {out}")
         logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes")
         os.makedirs(edir, exist_ok=True)
+        _atomic_text(os.path.join(edir, "meta.json"), json.dumps({"wall_s": round(time.time() - t0, 1)}))
         _atomic_text(logs_path, json.dumps(scoring._json_safe(logs)))
     t_eval = time.time() - t0
     metrics = scoring.write_outputs(out, logs)
@@ -168,6 +174,7 @@ def run(cfg: DictConfig) -> dict:
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
                               "artifacts": dict({"eval": edir}, **({} if train_info is None else
                                                 {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2")})),
+                              "evaluation": eval_info,
                               "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
     _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
