@@ -56,3 +56,20 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     assert "| drif | 2 |  |  |  | 10 | 7 | 17 |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
     text = readme.read_text()
     assert "old" not in text and "Table I" in text and text.endswith("y\n")
+
+
+def test_claim_intervals_cover_seed_to_seed_variation():
+    from drif.report import paired, verdict
+
+    def recs(scores):
+        return [{"route_id": f"r{k}", "scores": {"score_composed": float(s)}, "drif": {}} for k, s in enumerate(scores)]
+    base = np.linspace(40, 60, 50)
+    runs = {"a": {}, "b": {}}
+    for seed, shift in enumerate([12.0, -9.0, 3.0]):         # per-route diffs are exact within a seed
+        runs["a"][seed] = {"records": recs(base + shift)}
+        runs["b"][seed] = {"records": recs(base)}
+    m, ci, n, seeds = paired(runs, "a", "b", "DS")
+    assert abs(m - 2.0) < 1e-9 and n == 150 and seeds == 3
+    assert ci > 10.0 and verdict((m, ci, n, seeds)) != "supported"
+    one = {"a": {0: runs["a"][0]}, "b": {0: runs["b"][0]}}
+    assert paired(one, "a", "b", "DS")[3] == 1 and verdict(paired(one, "a", "b", "DS")) == "supported"

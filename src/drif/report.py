@@ -88,23 +88,27 @@ def paired(runs, better: str, worse: str, metric: str):
     pooled over the seeds both have. None if either is missing."""
     if better not in runs or worse not in runs:
         return None
-    diffs = []
+    diffs, per_seed = [], []
     for seed in sorted(set(runs[better]) & set(runs[worse])):
         a = per_route(runs[better][seed]["records"], metric)
         b = per_route(runs[worse][seed]["records"], metric)
-        for rid in set(a) & set(b):
-            diffs.append((a[rid] - b[rid]) * (-1 if metric in LOWER_IS_BETTER else 1))
+        d_seed = [(a[rid] - b[rid]) * (-1 if metric in LOWER_IS_BETTER else 1) for rid in sorted(set(a) & set(b))]
+        diffs += d_seed
+        if d_seed:
+            per_seed.append(float(np.mean(d_seed)))
     if not diffs:
         return None
     d = np.array(diffs)
     ci = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else float("inf")
-    return float(d.mean()), float(ci), len(d)
+    if len(per_seed) >= 2:          # seeds vary more than routes do: the interval must cover them
+        ci = max(ci, T975.get(len(per_seed) - 1, 1.96) * float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed)))
+    return float(d.mean()), float(ci), len(d), len(per_seed)
 
 
 def verdict(res) -> str:
     if res is None:
         return "missing"
-    m, ci, _ = res
+    m, ci = res[0], res[1]
     if m - ci > 0:
         return "supported"
     if m > 0:
@@ -156,9 +160,12 @@ def render(table: list[dict], columns: list, caption: str, claims: list) -> dict
         tex.write(f"{r['label']} & {r['seeds']} & " + " & ".join(c.replace('±', '$\\pm$') for c in cells) + " \\\\\n")
     tex.write("\\bottomrule\n\\end{tabular}\n")
     if claims:
-        md.write("\nClaims check (paired per-route differences pooled over seeds, mean ± 95% CI):\n\n")
+        md.write("\nClaims check (paired per-route differences pooled over seeds, mean ± 95% CI; with two or more "
+                 "seeds the interval is at least the t-interval of the per-seed mean differences):\n\n")
         for text, res, v in claims:
-            detail = "" if res is None else f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
+            detail = "" if res is None else (f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
+                                             + (", one seed: the interval covers routes, not seeds" if res[3] < 2
+                                                else f", {res[3]} seeds"))
             md.write(f"- {text}: **{v}**{detail}\n")
     return {"md": md.getvalue(), "tex": tex.getvalue(), "csv": rows_csv}
 
