@@ -55,7 +55,8 @@ def load_runs(results: str) -> dict:
         if os.path.exists(rp):
             with open(rp) as f:
                 recs = json.load(f)["_checkpoint"]["records"]
-        runs.setdefault(name, {})[seed] = {"metrics": summary["metrics"], "records": recs}
+        runs.setdefault(name, {})[seed] = {"metrics": summary["metrics"], "records": recs,
+                                           "provenance": summary.get("provenance", {})}
     return runs
 
 
@@ -231,7 +232,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out[key] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = seed_spread(runs, paper_ds) + "\n" + wall_times(results)
+    extra = seed_spread(runs, paper_ds) + "\n" + wall_times(runs)
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
@@ -278,20 +279,18 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
     return md.getvalue()
 
 
-def wall_times(results: str, n_seeds: int = 3) -> str:
+def wall_times(runs: dict) -> str:
     """Measured wall time of every committed run, per stage, and the sweep total they add up to."""
     rows, total = [], 0.0
-    for p in sorted(glob.glob(os.path.join(results, "runs", "*", "seed_*", "run.json"))):
-        with open(p) as f:
-            s = json.load(f)
-        prov = s.get("provenance", {})
-        w = dict(prov.get("wall_time_s") or {})
-        if (prov.get("evaluation") or {}).get("reused"):
-            w.pop("eval", None)                   # a cached evaluation: its cost is counted where it was built
-        t = sum(float(v) for v in w.values())
-        total += t
-        d = os.path.dirname(p)
-        rows.append((os.path.basename(os.path.dirname(d)), int(os.path.basename(d).split("_")[1]), w, t))
+    for name in sorted(runs):
+        for seed in sorted(runs[name]):
+            prov = runs[name][seed]["provenance"]
+            w = dict(prov.get("wall_time_s") or {})
+            if (prov.get("evaluation") or {}).get("reused"):
+                w.pop("eval", None)               # a cached evaluation: its cost is counted where it was built
+            t = sum(float(v) for v in w.values())
+            total += t
+            rows.append((name, seed, w, t))
     md = io.StringIO()
     md.write("**Wall time per run** (seconds, from each run's provenance; a stage another run already "
              "built reads as its reuse time, a reused evaluation is left blank)\n\n| run | seed | collect | label | stage1 | stage2 | eval | total |\n"
