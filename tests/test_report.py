@@ -13,7 +13,9 @@ def fake_run(results, name, seed, scores):
     d = os.path.join(results, "runs", name, f"seed_{seed}")
     os.makedirs(d)
     recs = [{"route_id": f"RouteScenario_{k}_rep0", "scores": {"score_composed": float(s)},
-             "drif": {"success": bool(s > 99), "n_collisions": int(s < 60)}} for k, s in enumerate(scores)]
+             "drif": {"success": bool(s > 99), "n_collisions": int(s < 60)},
+             "infractions": {"collisions_vehicle": ["hit"] if s < 60 else [], "min_speed_infractions": ["50%"]}}
+            for k, s in enumerate(scores)]
     m = {"DS": float(np.mean(scores)), "SR": 100.0 * float(np.mean([s > 99 for s in scores])), "MA_mean": 50.0,
          "CRoute": 100.0 * float(np.mean([s < 60 for s in scores])), "n_routes": len(scores)}
     with open(os.path.join(d, "route_records.json"), "w") as f:
@@ -54,6 +56,11 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     assert f"| drif | {ds[0]:.2f}, {ds[1]:.2f}, {ds[2]:.2f} | {np.mean(ds):.2f} | {np.std(ds, ddof=1):.2f}" in extra
     assert "- drif - absolute: +3.37" in extra                    # the paper's gap, 88.78 - 85.41
     assert "| drif | 2 |  |  |  | 10 | 7 | 17 |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
+    lines = [ln for ln in extra.splitlines() if ln.startswith("| drif | 3 | 120 |")]
+    crash = 100.0 * np.mean([json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]
+                             ["CRoute"] for k in range(3)]) / 100.0
+    assert len(lines) == 1 and lines[0].split(" | ")[3] == f"{crash:.1f}"      # vehicle collisions, pooled
+    assert lines[0].split(" | ")[4] == "0.0"                                     # no layout collisions
     text = readme.read_text()
     assert "old" not in text and "Table I" in text and text.endswith("y\n")
 

@@ -232,7 +232,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out[key] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = seed_spread(runs, paper_ds) + "\n" + wall_times(runs)
+    extra = seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs)
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
@@ -276,6 +276,29 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
             gap = pa - pb
             judge = "" if ref is None else (f" — {abs(gap) / ref:.1f}x the seed std" if ref > 0 else "")
             md.write(f"- {a} - {b}: {gap:+.2f}{judge}\n")
+    return md.getvalue()
+
+
+FAILURES = [("collisions_vehicle", "vehicle coll."), ("collisions_layout", "layout coll."),
+            ("outside_route_lanes", "outside lanes"), ("route_dev", "route dev."), ("vehicle_blocked", "blocked"),
+            ("route_timeout", "route timeout"), ("red_light", "red light"), ("stop_infraction", "stop sign"),
+            ("yield_emergency_vehicle_infractions", "emerg. yield"), ("scenario_timeouts", "scen. timeout")]
+
+
+def failure_modes(runs: dict) -> str:
+    """What goes wrong: the share of routes (pooled over seeds) with at least one infraction of
+    each kind. Min-speed events are left out: Bench2Drive records them on every route and never
+    penalises them."""
+    md = io.StringIO()
+    md.write("**Failure modes** (% of routes, pooled over seeds, with at least one infraction of each kind; "
+             "a route can have several)\n\n| Setting | seeds | routes | "
+             + " | ".join(lab for _, lab in FAILURES) + " |\n|---|---|---|" + "---|" * len(FAILURES) + "\n")
+    for name in sorted(runs):
+        recs = [r for seed in sorted(runs[name]) for r in runs[name][seed]["records"]]
+        if not recs:
+            continue
+        share = [100.0 * sum(bool((r.get("infractions") or {}).get(k)) for r in recs) / len(recs) for k, _ in FAILURES]
+        md.write(f"| {name} | {len(runs[name])} | {len(recs)} | " + " | ".join(f"{v:.1f}" for v in share) + " |\n")
     return md.getvalue()
 
 
