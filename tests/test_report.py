@@ -61,6 +61,7 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
                              ["CRoute"] for k in range(3)]) / 100.0
     assert len(lines) == 1 and lines[0].split(" | ")[3] == f"{crash:.1f}"      # vehicle collisions, pooled
     assert lines[0].split(" | ")[4] == "0.0"                                     # no layout collisions
+    assert "beyond_paper" not in out                              # every run is in a table
     text = readme.read_text()
     assert "old" not in text and "Table I" in text and text.endswith("y\n")
 
@@ -80,3 +81,14 @@ def test_claim_intervals_cover_seed_to_seed_variation():
     assert ci > 10.0 and verdict((m, ci, n, seeds)) != "supported"
     one = {"a": {0: runs["a"][0]}, "b": {0: runs["b"][0]}}
     assert paired(one, "a", "b", "DS")[3] == 1 and verdict(paired(one, "a", "b", "DS")) == "supported"
+
+
+def test_runs_outside_the_papers_tables_get_their_own_table(tmp_path):
+    res = str(tmp_path / "results")
+    base = np.random.default_rng(1).uniform(30, 90, 30)
+    fake_run(res, "drif", 0, base)
+    fake_run(res, "drif_aug", 0, np.minimum(base + 5, 100))
+    out = report(res, os.path.join(ROOT, "ablations"), None)
+    assert [r["name"] for r in out["beyond_paper"]] == ["drif", "drif_aug"]
+    md = (tmp_path / "results" / "tables" / "beyond_paper.md").read_text()
+    assert "- drif_aug beats drif on DS: **supported**" in md

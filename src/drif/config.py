@@ -10,6 +10,7 @@ from typing import Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
+from drif.augment import AugmentConfig
 from drif.sensor import GridConfig
 
 AGENTS = ("drif", "expert", "sanity_stop", "sanity_cruise")
@@ -102,6 +103,7 @@ class TrainConfig:
     init_from: str = "stage1"         # stage 2 starts from: stage1 | scratch | resume | <checkpoint path>
     device: str = "auto"
     loss_weights: Dict[str, float] = field(default_factory=lambda: {"plan": 1.0, "aux": 1.0, "map": 1.0, "risk": 1.0})
+    augment: Optional[AugmentConfig] = None   # stage-2 shift/rotate augmentation: +augment=shift_rotate
 
 
 @dataclass

@@ -307,5 +307,5 @@ class CachedFrames:
                     "range": np.asarray(self.a["range"][i]).astype(np.float32)},
             "risk_points": np.asarray(self.a["risk_points"][i]), "risk_pairs": np.asarray(self.a["risk_pairs"][i]).astype(np.int64),
             "risk_labels": np.asarray(self.a["risk_labels"][i]).astype(np.int64),
-            "risk_scalar": np.asarray(self.a["risk_scalar"][i]),
+            "risk_scalar": np.asarray(self.a["risk_scalar"][i]), "agents": np.asarray(self.a["agents"][i]),
         }

@@ -135,7 +135,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     model, mc = build_model(cfg, in_ch)
     meta = _meta(cfg, in_ch, mc, {"stage1": config_digest(key), "labels": os.path.basename(lab_dir),
                                   "run": OmegaConf.to_container(cfg.model, resolve=True),
-                                  "train": OmegaConf.to_container(cfg.train, resolve=True)})
+                                  "train": _train_key(cfg)})
     if os.path.exists(s2_final) and _same_digest(s2, meta):
         _log("stage 2: reused")
     else:
@@ -147,10 +147,20 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
         _log(f"stage 2: training (init_from={'resume' if init == 'resume' else os.path.basename(str(init))})")
         train_stage(2, model, train_data, val_data, frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
-                    bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress)
+                    bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress,
+                    augment=OmegaConf.to_container(cfg.train.augment) if cfg.train.augment is not None else None)
     times["stage2"] = round(time.time() - t, 1)
     return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
             "wall_time_s": times, "val": _val_metrics(s2_final)}
+
+
+def _train_key(cfg) -> dict:
+    """The training settings stage 2 depends on; an absent ``augment`` block is left out, so the
+    checkpoints trained before the block existed keep their digest."""
+    t = OmegaConf.to_container(cfg.train, resolve=True)
+    if t.get("augment", "absent") is None:
+        t.pop("augment")
+    return t
 
 
 def _meta(cfg, in_ch, mc, key) -> dict:

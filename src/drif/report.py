@@ -230,6 +230,17 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
             bar_chart(table, columns, caption, os.path.join(results, "figures", f"{key}.png"))
         md_all.append(r["md"])
         out[key] = table
+    in_tables = set(t1["rows"]) | {k for t in ab["tables"].values() for k in t["rows"]}
+    beyond = sorted(n for n in runs if n not in in_tables)
+    if beyond:                      # runs of experiments the paper does not have, e.g. +augment=shift_rotate
+        cols = ["DS", "SR", "CRoute", "MA_mean"]
+        table = build_table(runs, {n: {"label": n} for n in ["drif"] + beyond}, cols)
+        cl = [(f"{n} beats drif on {m}", paired(runs, n, "drif", m), None) for n in beyond for m in ("DS", "SR")]
+        cl = [(t, r, verdict(r)) for t, r, _ in cl]
+        r = render(table, cols, "Beyond the paper: runs outside its tables, against drif", cl)
+        _write(os.path.join(results, "tables", "beyond_paper.md"), r["md"])
+        md_all.append(r["md"])
+        out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
     extra = seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs)

@@ -65,11 +65,27 @@ RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.sta
                       "scale.batch_size")
 
 
+#: Optional blocks added after runs were committed: absent (null), they hash as if they did not
+#: exist, so adding one does not invalidate the runs made before it.
+ABSENT_WHEN_NULL = ("train.augment",)
+
+
+def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:
+    for key in keys:
+        *head, last = key.split(".")
+        node = c
+        for h in head:
+            node = node.get(h) or {}
+        if last in node and node[last] is None:
+            node.pop(last)
+    return c
+
+
 def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) -> str:
     """Hash of what a run's results depend on: run-control keys are left out, and for a
     rule-based agent so are the data, model and training settings it never reads (so a new
     default training schedule does not invalidate the expert row)."""
-    c = OmegaConf.to_container(cfg, resolve=True)
+    c = without_absent(OmegaConf.to_container(cfg, resolve=True))
     if c["agent"]["kind"] != "drif":
         drop = tuple(drop) + RULE_BASED_IGNORES
     for key in drop:

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from drif.augment import AugmentConfig, augment_frame
 from drif.losses import compute_losses, sample_map
 
 
@@ -121,11 +122,12 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
 def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, opt_cfg: dict,
                 loss_weights: dict, out_dir: str, run_config: dict, init_from: str = "scratch",
                 stage2_aux: bool = False, seed: int = 0, device="auto", progress: bool = True,
-                log_every: int = 20) -> dict:
+                log_every: int = 20, augment: dict | None = None) -> dict:
     """Train one stage into ``out_dir`` (checkpoints, config.json, metrics.csv, TensorBoard).
 
     Returns the final validation metrics. ``run_config`` is saved beside the weights and
-    compared on resume."""
+    compared on resume. ``augment`` (stage 2 only): :class:`drif.augment.AugmentConfig` fields;
+    each training frame's draw is a function of (seed, epoch, frame index), never of the batch."""
     from torch.utils.tensorboard import SummaryWriter
     rank, world, local = dist_info()
     dev = pick_device(device)
@@ -174,6 +176,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[local] if dev.type == "cuda" else None,
                                                         find_unused_parameters=True)   # heads idle in a stage
     trained = stage_outputs(model.heads, stage, stage2_aux)
+    aug = AugmentConfig(**augment) if (augment and stage == 2) else None
     amp = dev.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=amp)
     bs = int(opt_cfg["batch_size"])
@@ -189,7 +192,11 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         bar = tqdm(range(0, len(order), bs), desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
                    disable=not progress or rank != 0, unit="batch")
         for k in bar:
-            b = to_torch([train_data[int(i)] for i in order[k:k + bs]], dev)
+            items = [train_data[int(i)] for i in order[k:k + bs]]
+            if aug is not None:
+                items = [augment_frame(x, grid, np.random.default_rng([seed, stage, epoch, int(i), 77]), aug, stage2_aux)
+                         for x, i in zip(items, order[k:k + bs])]
+            b = to_torch(items, dev)
             with torch.autocast(dev.type, dtype=torch.float16, enabled=amp):
                 out = net(b["bev"], b["ego"], outputs=trained)
                 losses = compute_losses(out, b, heads_cfg, grid, stage, stage2_aux)
