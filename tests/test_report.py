@@ -92,3 +92,4 @@ def test_runs_outside_the_papers_tables_get_their_own_table(tmp_path):
     assert [r["name"] for r in out["beyond_paper"]] == ["drif", "drif_aug"]
     md = (tmp_path / "results" / "tables" / "beyond_paper.md").read_text()
     assert "- drif_aug beats drif on DS: **supported**" in md
+    assert (tmp_path / "results" / "tables" / "beyond_paper.csv").exists()

@@ -8,6 +8,8 @@ frame, so the expert's future positions become a trajectory that leads back to t
 
     p' = R(-dyaw) (p - (0, dy))          points (waypoints, navigation point, risk candidates, agents)
     raster'(c') = raster(R(dyaw) c' + (0, dy))     nearest cell; outside the grid reads 0
+    (map labels read IGNORE there, and the map losses skip those cells; risk candidates that
+    leave the grid drop out of the pairs)
     (the binary sensor channels also carry each set cell forward, so single hits are not lost)
 
 Approximations (documented, not hidden): the sensor rays still start at the true ego, so the
@@ -51,11 +53,15 @@ def source_cells(grid: GridConfig, dy: float, dyaw: float) -> tuple[np.ndarray, 
     return r.reshape(h, w), k.reshape(h, w), ok.reshape(h, w)
 
 
-def move_raster(x: np.ndarray, cells) -> np.ndarray:
-    """Resample (..., H, W) at the source cells; cells from outside the grid read 0."""
+#: label of a map cell whose source lies outside the grid: the map losses ignore it
+IGNORE = 255
+
+
+def move_raster(x: np.ndarray, cells, fill=0) -> np.ndarray:
+    """Resample (..., H, W) at the source cells; cells from outside the grid read ``fill``."""
     r, k, ok = cells
     out = x[..., np.clip(r, 0, x.shape[-2] - 1), np.clip(k, 0, x.shape[-1] - 1)]
-    return np.where(ok, out, 0).astype(x.dtype)
+    return np.where(ok, out, fill).astype(x.dtype)
 
 
 def move_binary(x: np.ndarray, cells, grid: GridConfig, dy: float, dyaw: float) -> np.ndarray:
@@ -81,12 +87,18 @@ def augment_frame(item: dict, grid: GridConfig, rng: np.random.Generator, cfg: A
     cells = source_cells(grid, dy, dyaw)
     out = dict(item)
     out["bev"] = move_binary(item["bev"], cells, grid, dy, dyaw)
-    out["static"] = move_raster(item["static"], cells)
+    out["static"] = move_raster(item["static"], cells, IGNORE)        # unknown, not "background"
     out["waypoints"] = move_points(item["waypoints"], dy, dyaw)
     ego = np.array(item["ego"], np.float32)
     ego[-2:] = move_points(ego[-2:], dy, dyaw)          # the navigation point is the ego vector's tail
     out["ego"] = ego
-    out["risk_points"] = move_points(item["risk_points"], dy, dyaw)
+    pts = move_points(item["risk_points"], dy, dyaw)
+    out["risk_points"] = pts
+    off = ~grid.index(pts)[2]                     # candidates that left the grid carry no label
+    if off.any():
+        pairs = np.asarray(item["risk_pairs"])
+        out["risk_labels"] = np.where(off[pairs].any(-1), 0, item["risk_labels"]).astype(np.asarray(item["risk_labels"]).dtype)
+        out["risk_scalar"] = np.where(off, np.nan, item["risk_scalar"]).astype(np.float32)   # absolute: masked
     if with_aux:
         from drif.dataset import render_aux
         ag = np.array(item["agents"], np.float32)
@@ -98,6 +110,6 @@ def augment_frame(item: dict, grid: GridConfig, rng: np.random.Generator, cfg: A
         rng_t = item["aux"]["range"]
         shift = int(round(dyaw / (2 * np.pi) * len(rng_t)))
         out["agents"] = ag
-        out["aux"] = {"heatmap": heat, "boxes": reg, "semantic": move_raster(item["aux"]["semantic"], cells),
+        out["aux"] = {"heatmap": heat, "boxes": reg, "semantic": move_raster(item["aux"]["semantic"], cells, IGNORE),
                       "range": np.roll(rng_t, -shift)}
     return out

@@ -11,6 +11,8 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
+from drif.augment import IGNORE   # map cells without a label (drif.augment: their source left the grid)
+
 
 def sample_map(m: torch.Tensor, pts: torch.Tensor, grid) -> torch.Tensor:
     """Bilinear read of maps (B, H, W) at ego-frame points (B, P, 2) -> (B, P)."""
@@ -27,18 +29,27 @@ def ranking_hinge(r_i: torch.Tensor, r_j: torch.Tensor, y: torch.Tensor, gamma: 
     return h.sum() / m.sum().clamp(min=1.0)
 
 
+
+
 def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
-    """Multi-class soft Dice, averaged over classes present in the batch or predicted."""
+    """Multi-class soft Dice, averaged over classes present in the batch or predicted;
+    cells labelled IGNORE count for nothing."""
     k = logits.shape[1]
     p = logits.softmax(1)
+    keep = target != IGNORE
+    if not bool(keep.all()):
+        p = p * keep[:, None]
+        target = torch.where(keep, target, torch.zeros_like(target))
     t = F.one_hot(target, k).permute(0, 3, 1, 2).float()
+    if not bool(keep.all()):
+        t = t * keep[:, None]
     inter = (p * t).sum((0, 2, 3))
     den = p.sum((0, 2, 3)) + t.sum((0, 2, 3))
     return (1 - (2 * inter + eps) / (den + eps)).mean()
 
 
 def map_loss(logits, target):
-    return F.cross_entropy(logits, target) + dice_loss(logits, target)
+    return F.cross_entropy(logits, target, ignore_index=IGNORE) + dice_loss(logits, target)
 
 
 def focal_heatmap(pred_logits, gt, alpha=2.0, beta=4.0):
@@ -54,7 +65,7 @@ def aux_loss(out, tgt, max_range: float = 70.0):
     pos = tgt["heatmap"].ge(0.99).float()
     box = (F.l1_loss(out["boxes"], tgt["boxes"], reduction="none").sum(1) * pos).sum() / pos.sum().clamp(min=1.0)
     return (focal_heatmap(out["heatmap"], tgt["heatmap"]) + 0.1 * box
-            + F.cross_entropy(out["semantic"], tgt["semantic"]) + F.l1_loss(out["range"], tgt["range"] / max_range))
+            + F.cross_entropy(out["semantic"], tgt["semantic"], ignore_index=IGNORE) + F.l1_loss(out["range"], tgt["range"] / max_range))
 
 
 def plan_loss(out, batch):
@@ -66,7 +77,11 @@ def plan_loss(out, batch):
 def risk_loss(risk_map, batch, grid, supervision: str = "relative", gamma: float = 1.0):
     r = sample_map(risk_map, batch["risk_points"], grid)                        # B, P
     if supervision == "absolute":
-        return F.l1_loss(r, batch["risk_scalar"])
+        s = batch["risk_scalar"]
+        ok = torch.isfinite(s)                    # NaN: a candidate the augmentation moved off the grid
+        if not bool(ok.all()):
+            return (r - torch.nan_to_num(s)).abs().mul(ok).sum() / ok.sum().clamp(min=1)
+        return F.l1_loss(r, s)
     pairs = batch["risk_pairs"].long()                                           # B, Q, 2
     r_i = torch.gather(r, 1, pairs[..., 0])
     r_j = torch.gather(r, 1, pairs[..., 1])

@@ -148,7 +148,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
         train_stage(2, model, train_data, val_data, frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
                     bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress,
-                    augment=OmegaConf.to_container(cfg.train.augment) if cfg.train.augment is not None else None)
+                    augment=OmegaConf.to_container(cfg.train.augment, resolve=True) if cfg.train.augment is not None else None)
     times["stage2"] = round(time.time() - t, 1)
     return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
             "wall_time_s": times, "val": _val_metrics(s2_final)}

@@ -238,7 +238,14 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         cl = [(f"{n} beats drif on {m}", paired(runs, n, "drif", m), None) for n in beyond for m in ("DS", "SR")]
         cl = [(t, r, verdict(r)) for t, r, _ in cl]
         r = render(table, cols, "Beyond the paper: runs outside its tables, against drif", cl)
-        _write(os.path.join(results, "tables", "beyond_paper.md"), r["md"])
+        base = os.path.join(results, "tables", "beyond_paper")
+        _write(base + ".md", r["md"])
+        _write(base + ".tex", r["tex"])
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=["table", "setting", "metric", "mean", "ci95", "seeds", "paper"])
+        w.writeheader()
+        w.writerows(r["csv"])
+        _write(base + ".csv", buf.getvalue())
         md_all.append(r["md"])
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
