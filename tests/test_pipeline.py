@@ -69,6 +69,16 @@ def test_figures_from_a_trained_smoke_run(tmp_path):
     png = draw_risk_fields(run, str(tmp_path / "rf.png"), types=["OnRampMerge", "LaneDrop", "HighwayExit"])
     gif = draw_animation(run, "HardBrake", str(tmp_path / "a.gif"), max_frames=5, every=2)
     assert os.path.getsize(png) > 10_000 and os.path.getsize(gif) > 1_000
+    # the same checkpoint evaluated again with an agent option: no training, its own evaluation
+    ck = os.path.join(run, "checkpoints", "final.pt")
+    again = _run(tmp_path, f"agent.checkpoint={ck}", "+creep=tfpp", "name=drif_creep", variants="drif")
+    assert again.returncode == 0, again.stderr[-2000:]
+    s1 = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())["provenance"]
+    s2 = json.loads((tmp_path / "results/runs/drif_creep/seed_0/run.json").read_text())["provenance"]
+    assert set(s2["wall_time_s"]) == {"eval"} and s2["artifacts"]["ckpt"] == ck
+    assert s2["evaluation"]["key"] != s1["evaluation"]["key"] and not s2["evaluation"]["reused"]
+    bad = _run(tmp_path, f"agent.checkpoint={tmp_path}/none.pt", "name=drif_none", variants="drif")
+    assert "agent.checkpoint" in bad.stderr and "final.pt" in bad.stderr
 
 
 def _rule(tmp, *args):

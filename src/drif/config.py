@@ -116,8 +116,20 @@ class BenchConfig:
 
 
 @dataclass
+class CreepConfig:
+    """TF++'s creep controller for learned agents (drif.agents.drif_agent.Creep)."""
+    stuck_s: float = 55.0             # stand this long before creeping (TF++: 1100 frames at 20 Hz)
+    creep_s: float = 1.0              # creep this long (TF++: 20 frames)
+    speed: float = 2.0                # creep target speed [m/s]
+    box_ahead_m: float = 8.0          # no creep while the LiDAR has a return this far ahead ...
+    box_half_width_m: float = 1.6     # ... within this half width
+
+
+@dataclass
 class AgentConfig:
     kind: str = "drif"                # one of AGENTS
+    checkpoint: Optional[str] = None  # learned agents: evaluate this stage-2 final.pt instead of training one
+    creep: Optional[CreepConfig] = None   # learned agents: +creep=tfpp
 
 
 @dataclass

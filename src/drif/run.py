@@ -67,7 +67,7 @@ RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.sta
 
 #: Optional blocks added after runs were committed: absent (null), they hash as if they did not
 #: exist, so adding one does not invalidate the runs made before it.
-ABSENT_WHEN_NULL = ("train.augment",)
+ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep")
 
 
 def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:
@@ -100,17 +100,30 @@ def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) ->
 EVAL_VERSION = 1
 
 
-def eval_key(routes: list[dict], kind: str, ckpt: str | None) -> str:
-    """Content address of a closed-loop evaluation: the suite, the agent kind and, for a learned
-    agent, the bytes of its checkpoint. Rule-based agents do not depend on ``seed``, so their
-    seed-1 and seed-2 rows reuse the seed-0 evaluation."""
-    h = hashlib.sha1(json.dumps({"v": EVAL_VERSION, "kind": kind, "routes": routes}, sort_keys=True,
-                                default=str).encode())
+def eval_key(routes: list[dict], kind: str, ckpt: str | None, options: dict | None = None) -> str:
+    """Content address of a closed-loop evaluation: the suite, the agent kind, its options (the
+    creep controller; absent options leave the key as it was) and, for a learned agent, the
+    bytes of its checkpoint. Rule-based agents do not depend on ``seed``, so their seed-1 and
+    seed-2 rows reuse the seed-0 evaluation."""
+    what = {"v": EVAL_VERSION, "kind": kind, "routes": routes}
+    if options:
+        what["options"] = options
+    h = hashlib.sha1(json.dumps(what, sort_keys=True, default=str).encode())
     if ckpt is not None:
         with open(ckpt, "rb") as f:
             for chunk in iter(lambda: f.read(1 << 20), b""):
                 h.update(chunk)
     return h.hexdigest()[:12]
+
+
+def checkpoint_info(path: str) -> dict:
+    """``agent.checkpoint``: evaluate an existing stage-2 checkpoint (no data, no training)."""
+    import torch
+    if not os.path.isfile(path) or not os.path.isfile(os.path.join(os.path.dirname(path), "config.json")):
+        raise ConfigError(f"agent.checkpoint {path!r} is not a stage-2 final.pt next to its config.json; "
+                          "point it at <run>/checkpoints/final.pt of a finished learned run")
+    ck = torch.load(path, map_location="cpu", weights_only=False)
+    return {"ckpt": path, "wall_time_s": {}, "val": ck.get("metrics", {})}
 
 
 def git_sha() -> str | None:
@@ -155,15 +168,17 @@ def run(cfg: DictConfig) -> dict:
         if cfg.force and os.path.isdir(os.path.join(out, "checkpoints")):
             import shutil
             shutil.rmtree(os.path.join(out, "checkpoints"))
-        train_info = prepare(cfg, out, cfg.progress)
+        train_info = checkpoint_info(cfg.agent.checkpoint) if cfg.agent.checkpoint else prepare(cfg, out, cfg.progress)
         wall.update(train_info["wall_time_s"])
-        make_agent = AgentFromCheckpoint(train_info["ckpt"])
+        creep = OmegaConf.to_container(cfg.agent.creep, resolve=True) if cfg.agent.creep is not None else None
+        make_agent = AgentFromCheckpoint(train_info["ckpt"], creep)
     else:
         make_agent = agent_factory(cfg.agent.kind)
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
-    ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"])
+    options = {"creep": make_agent.creep} if train_info is not None and make_agent.creep else None
+    ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"], options)
     edir = os.path.join(cfg.paths.cache, "eval", ekey)
     logs_path = os.path.join(edir, "logs.json")
     eval_info = {"key": ekey, "reused": os.path.exists(logs_path)}
@@ -189,7 +204,8 @@ def run(cfg: DictConfig) -> dict:
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
                               "artifacts": dict({"eval": edir}, **({} if train_info is None else
-                                                {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2")})),
+                                                {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2", "ckpt")
+                                                 if k in train_info})),
                               "evaluation": eval_info,
                               "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
