@@ -88,6 +88,8 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     cfg = _compose("+ablation=drif")
     c = OmegaConf.to_container(cfg, resolve=True)
     c["train"].pop("augment")
+    c["agent"].pop("checkpoint")
+    c["agent"].pop("creep")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
