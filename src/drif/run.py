@@ -165,7 +165,7 @@ def run(cfg: DictConfig) -> dict:
     if cfg.agent.kind == "drif":
         from drif.agents.drif_agent import AgentFromCheckpoint
         from drif.pipeline import prepare
-        if cfg.force and os.path.isdir(os.path.join(out, "checkpoints")):
+        if cfg.force and not cfg.agent.checkpoint and os.path.isdir(os.path.join(out, "checkpoints")):
             import shutil
             shutil.rmtree(os.path.join(out, "checkpoints"))
         train_info = checkpoint_info(cfg.agent.checkpoint) if cfg.agent.checkpoint else prepare(cfg, out, cfg.progress)
