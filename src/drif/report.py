@@ -171,6 +171,17 @@ def render(table: list[dict], columns: list, caption: str, claims: list) -> dict
     return {"md": md.getvalue(), "tex": tex.getvalue(), "csv": rows_csv}
 
 
+def write_table(base: str, rendered: dict) -> None:
+    """A rendered table as ``base``.md, .tex and .csv."""
+    _write(base + ".md", rendered["md"])
+    _write(base + ".tex", rendered["tex"])
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=["table", "setting", "metric", "mean", "ci95", "seeds", "paper"])
+    w.writeheader()
+    w.writerows(rendered["csv"])
+    _write(base + ".csv", buf.getvalue())
+
+
 def _write(path, text):
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
@@ -213,19 +224,13 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
               for text, metric, pairs in CLAIMS]
     by_table = {"table1": [0, 1, 2, 3, 4, 11], "static_risk": [5, 6], "risk_sources": [7], "supervision": [8, 9],
                 "stage2_aux": [10]}
-    out, md_all, rows_csv = {}, [], []
+    out, md_all = {}, []
     for key, caption, rows, columns in specs:
         table = build_table(runs, rows, columns)
         cl = [(CLAIMS[i][0], claims[i][1], verdict(claims[i][1])) for i in by_table.get(key, [])]
         r = render(table, columns, caption, cl)
         base = os.path.join(results, "tables", key)
-        _write(base + ".md", r["md"])
-        _write(base + ".tex", r["tex"])
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=["table", "setting", "metric", "mean", "ci95", "seeds", "paper"])
-        w.writeheader()
-        w.writerows(r["csv"])
-        _write(base + ".csv", buf.getvalue())
+        write_table(base, r)
         if key != "table1":
             bar_chart(table, columns, caption, os.path.join(results, "figures", f"{key}.png"))
         md_all.append(r["md"])
@@ -239,13 +244,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         cl = [(t, r, verdict(r)) for t, r, _ in cl]
         r = render(table, cols, "Beyond the paper: runs outside its tables, against drif", cl)
         base = os.path.join(results, "tables", "beyond_paper")
-        _write(base + ".md", r["md"])
-        _write(base + ".tex", r["tex"])
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=["table", "setting", "metric", "mean", "ci95", "seeds", "paper"])
-        w.writeheader()
-        w.writerows(r["csv"])
-        _write(base + ".csv", buf.getvalue())
+        write_table(base, r)
         md_all.append(r["md"])
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
