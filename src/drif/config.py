@@ -147,6 +147,23 @@ class DrifConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
+#: Optional blocks added after runs were committed: absent (null), they hash as if they did not
+#: exist, so adding one does not invalidate the runs (and checkpoints) made before it.
+ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep")
+
+
+def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:
+    """``c`` (a config as a plain dict) without the ``keys`` whose value is null."""
+    for key in keys:
+        *head, last = key.split(".")
+        node = c
+        for h in head:
+            node = node.get(h) or {}
+        if last in node and node[last] is None:
+            node.pop(last)
+    return c
+
+
 def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="drif_schema", node=DrifConfig)

@@ -29,20 +29,17 @@ def ranking_hinge(r_i: torch.Tensor, r_j: torch.Tensor, y: torch.Tensor, gamma: 
     return h.sum() / m.sum().clamp(min=1.0)
 
 
-
-
 def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
     """Multi-class soft Dice, averaged over classes present in the batch or predicted;
     cells labelled IGNORE count for nothing."""
     k = logits.shape[1]
     p = logits.softmax(1)
     keep = target != IGNORE
-    if not bool(keep.all()):
+    if bool(keep.all()):
+        t = F.one_hot(target, k).permute(0, 3, 1, 2).float()
+    else:
         p = p * keep[:, None]
-        target = torch.where(keep, target, torch.zeros_like(target))
-    t = F.one_hot(target, k).permute(0, 3, 1, 2).float()
-    if not bool(keep.all()):
-        t = t * keep[:, None]
+        t = F.one_hot(torch.where(keep, target, 0), k).permute(0, 3, 1, 2).float() * keep[:, None]
     inter = (p * t).sum((0, 2, 3))
     den = p.sum((0, 2, 3)) + t.sum((0, 2, 3))
     return (1 - (2 * inter + eps) / (den + eps)).mean()

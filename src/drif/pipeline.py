@@ -157,10 +157,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
 def _train_key(cfg) -> dict:
     """The training settings stage 2 depends on; an absent ``augment`` block is left out, so the
     checkpoints trained before the block existed keep their digest."""
-    t = OmegaConf.to_container(cfg.train, resolve=True)
-    if t.get("augment", "absent") is None:
-        t.pop("augment")
-    return t
+    from drif.config import without_absent
+    return without_absent({"train": OmegaConf.to_container(cfg.train, resolve=True)})["train"]
 
 
 def _meta(cfg, in_ch, mc, key) -> dict:

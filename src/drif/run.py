@@ -17,7 +17,7 @@ import time
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from drif.config import AGENTS, register
+from drif.config import AGENTS, register, without_absent
 
 register()
 CONF_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")
@@ -63,22 +63,6 @@ def suite_for(cfg: DictConfig) -> list[dict]:
 
 RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.stage1_epochs", "scale.stage2_epochs",
                       "scale.batch_size")
-
-
-#: Optional blocks added after runs were committed: absent (null), they hash as if they did not
-#: exist, so adding one does not invalidate the runs made before it.
-ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep")
-
-
-def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:
-    for key in keys:
-        *head, last = key.split(".")
-        node = c
-        for h in head:
-            node = node.get(h) or {}
-        if last in node and node[last] is None:
-            node.pop(last)
-    return c
 
 
 def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) -> str:
