@@ -90,6 +90,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c["train"].pop("augment")
     c["agent"].pop("checkpoint")
     c["agent"].pop("creep")
+    c["model"].pop("blind")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")

@@ -83,6 +83,9 @@ class HeadsConfig:
 class ModelConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: HeadsConfig = field(default_factory=HeadsConfig)
+    # ego inputs the model never sees (drif.model.EGO_FIELDS), e.g. [speed, accel] against the
+    # inertia problem (+blind=speed); null: it sees them all
+    blind: Optional[List[str]] = None
 
 
 @dataclass
@@ -149,7 +152,7 @@ class DrifConfig:
 
 #: Optional blocks added after runs were committed: absent (null), they hash as if they did not
 #: exist, so adding one does not invalidate the runs (and checkpoints) made before it.
-ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep")
+ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep", "model.blind")
 
 
 def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:

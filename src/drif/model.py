@@ -71,9 +71,27 @@ class DenseHead(nn.Module):
         return self.post(F.interpolate(self.pre(f), size=size, mode="bilinear", align_corners=False))
 
 
+#: Where each named ego input sits in the ego vector (drif.dataset.frame_sample and the online
+#: sensor build it in this order): speed, acceleration, yaw rate, 6-way command, navigation point.
+EGO_FIELDS = {"speed": [0], "accel": [1], "yaw_rate": [2], "command": list(range(3, 9)), "nav": [9, 10]}
+
+
 class DRiFModel(nn.Module):
-    def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360):
+    def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360,
+                 blind: list | None = None):
         super().__init__()
+        # ego inputs the model never sees (zeroed in training and closed loop alike)
+        unknown = sorted(set(blind or ()) - set(EGO_FIELDS))
+        if unknown:
+            raise ValueError(f"model.blind: unknown ego input(s) {unknown}; choose from {sorted(EGO_FIELDS)}")
+        self.blind = sorted(set(blind or ()))
+        if self.blind:
+            keep = torch.ones(ego_dim)
+            for name in self.blind:
+                keep[EGO_FIELDS[name]] = 0.0
+            self.register_buffer("ego_keep", keep, persistent=False)
+        else:
+            self.ego_keep = None
         self.enc = Encoder(in_ch, ego_dim, encoder.get("kind", "small_cnn"), encoder.get("width", 32))
         d = self.enc.dim
         self.heads = set(k for k, v in heads.items() if v is not None)
@@ -96,6 +114,8 @@ class DRiFModel(nn.Module):
         Heads not asked for are not computed: closed loop asks for ``{"plan"}`` only."""
         want = self.heads if outputs is None else self.heads & set(outputs)
         size = bev.shape[-2:]
+        if self.ego_keep is not None:
+            ego = ego * self.ego_keep
         f = self.enc(bev, ego)
         out = {}
         if "plan" in want:

@@ -54,9 +54,12 @@ def frame_config(cfg):
 
 def stage1_key(cfg, dataset_id: str) -> dict:
     c = OmegaConf.to_container(cfg, resolve=True)
-    return {"version": VERSION, "dataset": dataset_id, "grid": c["data"]["grid"], "frames": c["data"]["frames"],
-            "encoder": c["model"]["encoder"], "aux": c["model"]["heads"]["aux"], "stage1": c["train"]["stage1"],
-            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
+    key = {"version": VERSION, "dataset": dataset_id, "grid": c["data"]["grid"], "frames": c["data"]["frames"],
+           "encoder": c["model"]["encoder"], "aux": c["model"]["heads"]["aux"], "stage1": c["train"]["stage1"],
+           "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
+    if c["model"].get("blind"):                    # absent when unset: older stage-1 keys stay valid
+        key["blind"] = sorted(c["model"]["blind"])
+    return key
 
 
 def split(n_routes_frames: list[int], val_fraction: float) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +81,7 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
     if stage == 1:
         c["heads"] = {"aux": c["heads"]["aux"]}
     torch.manual_seed(int(cfg.seed))
-    return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"]), c
+    return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind")), c
 
 
 def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
@@ -134,7 +137,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     s2_final = os.path.join(s2, "final.pt")
     model, mc = build_model(cfg, in_ch)
     meta = _meta(cfg, in_ch, mc, {"stage1": config_digest(key), "labels": os.path.basename(lab_dir),
-                                  "run": OmegaConf.to_container(cfg.model, resolve=True),
+                                  "run": _model_key(cfg),
                                   "train": _train_key(cfg)})
     if os.path.exists(s2_final) and _same_digest(s2, meta):
         _log("stage 2: reused")
@@ -154,6 +157,12 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
             "wall_time_s": times, "val": _val_metrics(s2_final)}
 
 
+def _model_key(cfg) -> dict:
+    """The model config stage 2 depends on; an unset ``blind`` is left out (older digests hold)."""
+    from drif.config import without_absent
+    return without_absent(OmegaConf.to_container(cfg.model, resolve=True), ("blind",))
+
+
 def _train_key(cfg) -> dict:
     """The training settings stage 2 depends on; an absent ``augment`` block is left out, so the
     checkpoints trained before the block existed keep their digest."""
@@ -163,8 +172,11 @@ def _train_key(cfg) -> dict:
 
 def _meta(cfg, in_ch, mc, key) -> dict:
     g = OmegaConf.to_container(cfg.data.grid, resolve=True)
-    return {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": mc["heads"], "grid": g,
+    meta = {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": mc["heads"], "grid": g,
             "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
+    if mc.get("blind"):
+        meta["blind"] = sorted(mc["blind"])
+    return meta
 
 
 def _same_digest(folder: str, meta: dict) -> bool:

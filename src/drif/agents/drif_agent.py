@@ -64,7 +64,8 @@ class DRiFAgent(Agent):
         with open(os.path.join(os.path.dirname(ckpt), "config.json")) as f:
             meta = json.load(f)["config"]
         self.meta = meta
-        self.model = DRiFModel(meta["in_ch"], meta["ego_dim"], meta["encoder"], meta["heads"])
+        self.model = DRiFModel(meta["in_ch"], meta["ego_dim"], meta["encoder"], meta["heads"],
+                                blind=meta.get("blind"))
         self.model.load_state_dict(torch.load(ckpt, map_location=device, weights_only=False)["model"])
         self.model.eval().to(device)
         self.device = device
