@@ -51,10 +51,10 @@ def test_an_unknown_ego_input_fails_with_the_choices():
 
 def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     from drif.pipeline import _meta, _model_key, build_model, stage1_key
-    from drif.run import config_hash
+    from drif.run import RUN_CONTROL, config_hash
     off, on = _compose("+ablation=drif", "seed=1"), _compose("+ablation=drif", "seed=1", "+blind=motion")
     assert off.model.blind is None and list(on.model.blind) == ["speed", "accel", "yaw_rate"]
-    assert config_hash(off) == "baf9b21f8a8f"               # the committed drif seed-1 run
+    assert config_hash(off, drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"   # the committed drif seed-1 run
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]
     assert "blind" not in _model_key(off) and _model_key(on)["blind"] == ["speed", "accel", "yaw_rate"]

@@ -64,6 +64,23 @@ def test_cli_runs_writes_outputs_and_skips_a_finished_run(tmp_path):
     assert "skipping" in again.stdout
 
 
+def test_where_results_and_caches_live_is_not_part_of_a_run(tmp_path, capsys):
+    from drif.run import RUN_CONTROL, config_hash, run
+    base = _compose("+ablation=drif", "scale=smoke")
+    moved = _compose("+ablation=drif", "scale=smoke", f"paths.results={tmp_path}", "paths.cache=/elsewhere")
+    assert config_hash(moved) == config_hash(base)
+    assert config_hash(moved, drop=RUN_CONTROL[:-1]) != config_hash(base, drop=RUN_CONTROL[:-1])
+    # a finished run hashed the old way (paths included) is still recognised, and skipped
+    run_dir = tmp_path / "runs" / "drif" / "seed_0"
+    run_dir.mkdir(parents=True)
+    old = config_hash(moved, drop=RUN_CONTROL[:-1])
+    (run_dir / "run.json").write_text(json.dumps({"metrics": {"DS": 1.0}, "provenance": {"config_hash": old}}))
+    assert run(moved) == {"DS": 1.0} and "skipping" in capsys.readouterr().out
+    (run_dir / "run.json").write_text(json.dumps({"metrics": {}, "provenance": {"config_hash": "0" * 12}}))
+    with pytest.raises(ConfigError, match="another config"):
+        run(moved)
+
+
 @pytest.mark.parametrize("launcher", ["local", "slurm", "slurm_local"])
 def test_launcher_configs_compose(launcher):
     from hydra import compose, initialize_config_dir

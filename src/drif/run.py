@@ -65,7 +65,12 @@ RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.sta
                       "scale.batch_size")
 
 
-def config_hash(cfg: DictConfig, drop=("force", "progress", "bench.workers")) -> str:
+#: Keys a run's results do not depend on: run control, and where results and caches live (the
+#: caches are content-addressed, so a run moved to another results folder still matches).
+RUN_CONTROL = ("force", "progress", "bench.workers", "paths")
+
+
+def config_hash(cfg: DictConfig, drop=RUN_CONTROL) -> str:
     """Hash of what a run's results depend on: run-control keys are left out, and for a
     rule-based agent so are the data, model and training settings it never reads (so a new
     default training schedule does not invalidate the expert row)."""
@@ -137,7 +142,8 @@ def run(cfg: DictConfig) -> dict:
         with open(summary_path) as f:
             summary = json.load(f)
         old, new = summary["provenance"]["config_hash"], config_hash(cfg)
-        if old != new:
+        legacy = config_hash(cfg, drop=RUN_CONTROL[:-1])   # runs hashed before paths were left out
+        if old not in (new, legacy):
             raise ConfigError(f"{out} holds a finished run made with another config (hash {old}, now {new}); "
                               "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
