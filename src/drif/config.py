@@ -83,8 +83,8 @@ class HeadsConfig:
 class ModelConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: HeadsConfig = field(default_factory=HeadsConfig)
-    # ego inputs the model never sees (drif.model.EGO_FIELDS), e.g. [speed, accel] against the
-    # inertia problem (+blind=speed); null: it sees them all
+    # ego inputs the model never sees (drif.model.EGO_FIELDS), e.g. [speed, accel, yaw_rate] against
+    # the inertia problem (+blind=motion); null: it sees them all
     blind: Optional[List[str]] = None
 
 

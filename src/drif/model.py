@@ -71,8 +71,8 @@ class DenseHead(nn.Module):
         return self.post(F.interpolate(self.pre(f), size=size, mode="bilinear", align_corners=False))
 
 
-#: Where each named ego input sits in the ego vector (drif.dataset.frame_sample and the online
-#: sensor build it in this order): speed, acceleration, yaw rate, 6-way command, navigation point.
+#: Where each named ego input sits in the ego vector (drif.dataset.build_frame and the online
+#: sensor, drif.sim.env, build it in this order): speed, acceleration, yaw rate, 6-way command, navigation point.
 EGO_FIELDS = {"speed": [0], "accel": [1], "yaw_rate": [2], "command": list(range(3, 9)), "nav": [9, 10]}
 
 

@@ -160,7 +160,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
 def _model_key(cfg) -> dict:
     """The model config stage 2 depends on; an unset ``blind`` is left out (older digests hold)."""
     from drif.config import without_absent
-    return without_absent(OmegaConf.to_container(cfg.model, resolve=True), ("blind",))
+    return without_absent({"model": OmegaConf.to_container(cfg.model, resolve=True)})["model"]
 
 
 def _train_key(cfg) -> dict:
