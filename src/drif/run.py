@@ -70,11 +70,10 @@ RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.sta
 RUN_CONTROL = ("force", "progress", "bench.workers", "paths")
 
 
-def config_hash(cfg: DictConfig, drop=RUN_CONTROL) -> str:
-    """Hash of what a run's results depend on: run-control keys are left out, and for a
-    rule-based agent so are the data, model and training settings it never reads (so a new
-    default training schedule does not invalidate the expert row)."""
-    c = without_absent(OmegaConf.to_container(cfg, resolve=True))
+def _results_relevant(c: dict, drop) -> dict:
+    """``c`` (a resolved config as a plain dict) without ``drop`` and the absent optional blocks; for a
+    rule-based agent also without the data, model and training settings it never reads."""
+    c = without_absent(c)
     if c["agent"]["kind"] != "drif":
         drop = tuple(drop) + RULE_BASED_IGNORES
     for key in drop:
@@ -83,7 +82,37 @@ def config_hash(cfg: DictConfig, drop=RUN_CONTROL) -> str:
         for h in head:
             node = node.get(h, {})
         node.pop(last, None)
+    return c
+
+
+def config_hash(cfg: DictConfig, drop=RUN_CONTROL) -> str:
+    """Hash of what a run's results depend on: run-control keys are left out, and for a
+    rule-based agent so are the data, model and training settings it never reads (so a new
+    default training schedule does not invalidate the expert row)."""
+    c = _results_relevant(OmegaConf.to_container(cfg, resolve=True), drop)
     return hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _flat(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
+    """The keys a finished run's saved config (its ``config.yaml``) and ``cfg`` disagree on, as
+    ``key: run <old>, now <new>``. ``name`` is left out with the run-control keys: it only says
+    which folder a run lives in, so a run copied to another variant's folder with the same
+    settings is that variant's run."""
+    drop = RUN_CONTROL + ("name",)
+    a = _flat(_results_relevant(saved, drop))
+    b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
+    return [f"{k}: run {a.get(k, '<absent>')}, now {b.get(k, '<absent>')}"
+            for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
 
 
 EVAL_VERSION = 1
@@ -136,15 +165,22 @@ def run(cfg: DictConfig) -> dict:
     from drif.sim.routes import write_suite
 
     validate(cfg)
+    sha = git_sha()                          # read now: the code this run starts with, not what it ends beside
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:
         with open(summary_path) as f:
             summary = json.load(f)
-        old, new = summary["provenance"]["config_hash"], config_hash(cfg)
-        legacy = config_hash(cfg, drop=RUN_CONTROL[:-1])   # runs hashed before paths were left out
-        if old not in (new, legacy):
-            raise ConfigError(f"{out} holds a finished run made with another config (hash {old}, now {new}); "
+        saved = os.path.join(out, "config.yaml")
+        if os.path.exists(saved):               # compare settings, so the error can name what changed
+            diff = config_diff(OmegaConf.to_container(OmegaConf.load(saved), resolve=True), cfg)
+        else:
+            old, new = summary["provenance"]["config_hash"], config_hash(cfg)
+            legacy = config_hash(cfg, drop=RUN_CONTROL[:-1])   # runs hashed before paths were left out
+            diff = [] if old in (new, legacy) else [f"config hash: run {old}, now {new}"]
+        if diff:
+            more = f" (+{len(diff) - 3} more)" if len(diff) > 3 else ""
+            raise ConfigError(f"{out} holds a finished run made with another config ({'; '.join(diff[:3])}{more}); "
                               "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
@@ -189,7 +225,7 @@ def run(cfg: DictConfig) -> dict:
     t_eval = time.time() - t0
     metrics = scoring.write_outputs(out, logs)
     summary = {"name": cfg.name, "seed": cfg.seed, "metrics": metrics,
-               "provenance": {"git_sha": git_sha(), "config_hash": config_hash(cfg),
+               "provenance": {"git_sha": sha, "config_hash": config_hash(cfg),
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),

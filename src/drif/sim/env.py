@@ -205,13 +205,17 @@ class DrifEnv(AbstractEnv):
             self.progress = float(np.clip(max(self.progress, s), 0.0, self.ref.length))
         dev = float(np.min(np.linalg.norm(self.ref.xy - ego.position, axis=1)))
         # collisions: ego against vehicles and static objects (highway-env polygons)
-        for o in self.road.vehicles + self.road.objects:
+        n_veh = len(self.road.vehicles)
+        for k, o in enumerate(self.road.vehicles + self.road.objects):
             if o is ego or np.linalg.norm(o.position - ego.position) > 12:
                 continue
             hit = ego._is_colliding(o, 0)[0]
             if hit:
                 kind = "layout" if isinstance(o, Obstacle) else "vehicle"
-                self._event("collision", kind=kind, actor_id=int(getattr(o, "uid", 10_000 + id(o) % 10_000)),
+                # vehicles carry a uid; a static object is 10,000 + its index on the road (the same in
+                # every process, unlike id(o), so two cones never share an id by chance)
+                aid = o.uid if hasattr(o, "uid") else 10_000 + k - n_veh
+                self._event("collision", kind=kind, actor_id=int(aid),
                             actor_type="static.cone" if kind == "layout" else f"vehicle.{getattr(o, 'kind', 'car')}",
                             ego_speed=float(ego.speed))
                 if isinstance(o, Actor):

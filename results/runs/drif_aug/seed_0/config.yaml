@@ -1,4 +1,4 @@
-name: drif_aug
+name: drif_aug_blind
 seed: 0
 force: false
 progress: true
@@ -20,6 +20,8 @@ bench:
   scenarios: null
 agent:
   kind: drif
+  checkpoint: null
+  creep: null
 data:
   train_routes: 220
   stride: 2
@@ -50,6 +52,10 @@ model:
       gamma: 1.0
     plan:
       n_waypoints: 8
+  blind:
+  - speed
+  - accel
+  - yaw_rate
 train:
   stage1:
     epochs: 3
