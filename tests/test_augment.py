@@ -85,7 +85,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
 
     from drif.pipeline import _train_key
     from drif.run import RUN_CONTROL, config_hash
-    cfg = _compose("+ablation=drif")
+    cfg = _compose("+ablation=drif", "blind=none")
     c = OmegaConf.to_container(cfg, resolve=True)
     c["train"].pop("augment")
     c["agent"].pop("checkpoint")
@@ -97,9 +97,10 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c.pop("paths")
     assert config_hash(cfg) == hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
     assert "augment" not in _train_key(cfg)
-    # the committed drif seed-1 run (results/runs/drif/seed_1/run.json) was made before the block existed
-    assert config_hash(_compose("+ablation=drif", "seed=1"), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
-    on = _compose("+ablation=drif", "+augment=shift_rotate")
+    # the archived paper-recipe drif seed-1 run (results/paper_recipe/runs/drif/seed_1/run.json) was
+    # made before the block existed
+    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none"), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
+    on = _compose("+ablation=drif", "blind=none", "+augment=shift_rotate")
     assert config_hash(on) != config_hash(cfg) and _train_key(on)["augment"]["p"] == 0.5
 
 

@@ -52,15 +52,17 @@ def test_an_unknown_ego_input_fails_with_the_choices():
 def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     from drif.pipeline import _meta, _model_key, build_model, stage1_key
     from drif.run import RUN_CONTROL, config_hash
-    off, on = _compose("+ablation=drif", "seed=1"), _compose("+ablation=drif", "seed=1", "+blind=motion")
-    assert off.model.blind is None and list(on.model.blind) == ["speed", "accel", "yaw_rate"]
-    assert config_hash(off, drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"   # the committed drif seed-1 run
+    off, on = _compose("+ablation=drif", "seed=1", "blind=none"), _compose("+ablation=drif", "seed=1")
+    assert off.model.blind is None and list(on.model.blind) == ["speed", "accel", "yaw_rate"]   # blind is the default
+    # the archived paper-recipe drif seed-1 run, and the drif_blind seed-0 run the default's drif rows come from
+    assert config_hash(off, drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
+    assert config_hash(_compose("name=drif_blind"), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]
     assert "blind" not in _model_key(off) and _model_key(on)["blind"] == ["speed", "accel", "yaw_rate"]
-    # the committed stage-1 checkpoint of drif seed 0 keeps its address
+    # the paper-recipe stage-1 checkpoint of drif seed 0 keeps its address
     from drif.train import config_digest
-    assert config_digest(stage1_key(_compose("+ablation=drif"), "0e292ec9a8af")) == "01d2c10e9585"
+    assert config_digest(stage1_key(_compose("+ablation=drif", "blind=none"), "0e292ec9a8af")) == "01d2c10e9585"
     model, mc = build_model(on, in_ch=7)
     assert model.blind == ["accel", "speed", "yaw_rate"]
     assert _meta(on, 7, mc, {})["blind"] == ["accel", "speed", "yaw_rate"] and "blind" not in _meta(off, 7, build_model(off, 7)[1], {})
@@ -69,7 +71,7 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
 def test_the_closed_loop_agent_is_blind_when_its_checkpoint_was(tmp_path):
     from drif.agents.drif_agent import DRiFAgent
     from drif.pipeline import _meta, build_model
-    cfg = _compose("+ablation=drif", "scale=smoke", "+blind=motion")
+    cfg = _compose("+ablation=drif", "scale=smoke")   # blind: motion is the default
     model, mc = build_model(cfg, in_ch=7)
     torch.save({"model": model.state_dict()}, tmp_path / "final.pt")
     with open(tmp_path / "config.json", "w") as f:

@@ -81,6 +81,33 @@ def test_where_results_and_caches_live_is_not_part_of_a_run(tmp_path, capsys):
         run(moved)
 
 
+def test_a_finished_run_is_matched_on_its_settings_and_a_changed_one_is_named(tmp_path, capsys):
+    from omegaconf import OmegaConf
+    from drif.run import run
+    res = f"paths.results={tmp_path}"
+    run_dir = tmp_path / "runs" / "drif" / "seed_0"
+    run_dir.mkdir(parents=True)
+    made = _compose("scale=smoke", "name=drif_blind", res, "paths.cache=/elsewhere")  # made under another name
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(made, resolve=True))
+    (run_dir / "run.json").write_text(json.dumps({"metrics": {"DS": 2.0}, "provenance": {"config_hash": "x"}}))
+    assert run(_compose("scale=smoke", res)) == {"DS": 2.0} and "skipping" in capsys.readouterr().out
+    with pytest.raises(ConfigError, match=r"model.blind: run \['speed', 'accel', 'yaw_rate'\], now <absent>"):
+        run(_compose("scale=smoke", "blind=none", res))
+    with pytest.raises(ConfigError, match=r"model.heads.risk.gamma: run 1.0, now <absent>"):
+        run(_compose("+ablation=wo_risk", "scale=smoke", "name=drif", res))
+
+
+def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):
+    import drif.run as R
+    shas = iter(["start", "end"])
+    monkeypatch.setattr(R, "git_sha", lambda: next(shas))
+    cfg = _compose("+ablation=sanity_stop", "scale=smoke", "bench.n_routes=1", "bench.scenarios=[HardBrake]",
+                   f"paths.results={tmp_path}", f"paths.cache={tmp_path}/cache", "bench.workers=1", "progress=false")
+    R.run(cfg)
+    summary = json.loads((tmp_path / "runs" / "sanity_stop" / "seed_0" / "run.json").read_text())
+    assert summary["provenance"]["git_sha"] == "start"
+
+
 @pytest.mark.parametrize("launcher", ["local", "slurm", "slurm_local"])
 def test_launcher_configs_compose(launcher):
     from hydra import compose, initialize_config_dir

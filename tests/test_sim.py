@@ -224,3 +224,16 @@ def test_registered_gymnasium_environments():
 def test_routes_are_150_to_400_m():
     lengths = [sum(s1 - s0 for _, s0, s1 in r["reference"]) for r in make_suite(2024, 220)]
     assert 150 <= min(lengths) and max(lengths) <= 400, (min(lengths), max(lengths))
+
+
+def test_cone_collisions_have_ids_that_do_not_depend_on_the_process():
+    # a cone's actor id is 10,000 + its index on the road (it was 10,000 + id(o) % 10,000, which changes
+    # from process to process and let two cones share an id, merging their collisions)
+    env = drive(route_of("Construction"), SanityCruise())
+    cones = [e for e in env.events if e["type"] == "collision" and e["actor_type"] == "static.cone"]
+    assert cones
+    for e in cones:
+        k = e["actor_id"] - 10_000
+        assert 0 <= k < len(env.road.objects)
+        o = env.road.objects[k]
+        assert np.hypot(o.position[0] - e["x"], o.position[1] - e["y"]) < 6
