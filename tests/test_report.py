@@ -93,3 +93,23 @@ def test_runs_outside_the_papers_tables_get_their_own_table(tmp_path):
     md = (tmp_path / "results" / "tables" / "beyond_paper.md").read_text()
     assert "- drif_aug beats drif on DS: **supported**" in md
     assert (tmp_path / "results" / "tables" / "beyond_paper.csv").exists()
+
+
+def test_sweep_projection_counts_shared_artifacts_once_and_names_what_is_missing():
+    from drif.report import sweep_projection
+
+    def run(w, art=None, ev=None):
+        return {"metrics": {}, "records": [], "provenance": {"wall_time_s": w, "artifacts": art or {}, "evaluation": ev or {}}}
+    a0 = {"dataset": "d", "labels": "l", "stage1": "s0"}
+    runs = {"drif": {0: run({"collect": 100, "label": 10, "stage1": 50, "stage2": 20, "eval": 30}, a0, {"key": "e0"}),
+                     1: run({"collect": 1, "label": 1, "stage1": 60, "stage2": 22, "eval": 50}, dict(a0, stage1="s1"), {"key": "e1"})},
+            "tfpp": {0: run({"collect": 1, "label": 1, "stage1": 1, "stage2": 30, "eval": 40}, a0, {"key": "e2"})},
+            "expert": {0: run({"eval": 200}, {}, {"key": "x"}),
+                       1: run({"eval": 1}, {}, {"key": "x", "reused": True, "built_in_s": 200})},
+            "drif_aug": {0: run({"stage2": 9999, "eval": 9999}, a0, {"key": "e3"})}}   # not a paper row
+    md = sweep_projection(runs, {"drif", "tfpp", "expert"})
+    # collect 100 + label 10 x 4 + stage1 median(50, 60) x 6 + stage2 median(20, 22) x 21 + aux 30 x 9
+    # + eval median(30, 50, 40) x 30 + expert once (200)
+    total = 100 + 40 + 55 * 6 + 21 * 21 + 30 * 9 + 40 * 30 + 200
+    assert f"Projected: {total} s" in md
+    assert "left out: rule row sanity_stop, rule row sanity_cruise" in md

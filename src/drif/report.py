@@ -249,7 +249,8 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs)
+    extra = (seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs) + "\n"
+             + sweep_projection(runs, in_tables))
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
@@ -339,6 +340,69 @@ def wall_times(runs: dict) -> str:
         md.write(f"| {name} | {seed} | " + " | ".join(f"{w[k]:.0f}" if k in w else "" for k in
                                                         ("collect", "label", "stage1", "stage2", "eval")) + f" | {t:.0f} |\n")
     md.write(f"\n{len(rows)} runs, {total / 3600:.2f} h ({total / 60:.0f} min) in all.\n")
+    return md.getvalue()
+
+
+#: What the full sweep (11 variants x 3 seeds) builds: one dataset; four label caches (4-frame with
+#: R1+R2+R3, R3 only and R1+R2; 1-frame); a stage-1 checkpoint per input kind (4- and 1-frame) and
+#: seed; a stage 2 and a closed-loop evaluation per learned variant and seed (9 of the 30 stage-2
+#: runs keep the aux losses); the rule-based rows evaluate once for all three seeds.
+SWEEP_COUNTS = {"collect": 1, "label": 4, "stage1": 6, "stage2": 21, "stage2 (aux kept)": 9, "eval": 30}
+RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")
+AUX_KEPT = ("tfpp", "tfpp_single", "stage2_aux")
+
+
+def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str:
+    """The wall time the whole default-scale sweep would take, from the medians of the stages the
+    committed runs of the paper's variants measured. A shared artifact (dataset, label cache,
+    stage-1 checkpoint) counts once, at the longest time any run using it spent on it (the run
+    that built it; the others only read it)."""
+    built: dict = {"collect": {}, "label": {}, "stage1": {}}
+    art_of = {"collect": "dataset", "label": "labels", "stage1": "stage1"}
+    stage2 = {"stage2": [], "stage2 (aux kept)": []}
+    evals, rule = {}, {}                  # evaluation key -> the time it took to build
+    for name in sorted(runs):
+        if name not in paper_names:
+            continue
+        for seed in sorted(runs[name]):
+            prov = runs[name][seed]["provenance"]
+            w, art = prov.get("wall_time_s") or {}, prov.get("artifacts") or {}
+            ev = prov.get("evaluation") or {}
+            t_eval = ev.get("built_in_s") if ev.get("reused") else w.get("eval")
+            if t_eval is not None:
+                into = rule.setdefault(name, {}) if name in RULE_ROWS else evals
+                key = ev.get("key", f"{name}/{seed}")
+                into[key] = max(into.get(key, 0.0), float(t_eval))
+            if name in RULE_ROWS:
+                continue
+            for stage, key in art_of.items():
+                if stage in w and key in art:
+                    built[stage][art[key]] = max(built[stage].get(art[key], 0.0), float(w[stage]))
+            if "stage2" in w:
+                stage2["stage2 (aux kept)" if name in AUX_KEPT else "stage2"].append(float(w["stage2"]))
+    measured = {**{k: list(v.values()) for k, v in built.items()}, **stage2, "eval": list(evals.values())}
+    md = io.StringIO()
+    md.write("**The whole sweep, projected** (11 variants x 3 seeds at this scale, from the medians of the stages "
+             "the committed runs measured; the runs may come from different sessions' machines)\n\n"
+             "| stage | measured | median s | needed | subtotal s |\n|---|---|---|---|---|\n")
+    total, gaps = 0.0, []
+    for stage, n in SWEEP_COUNTS.items():
+        v = measured[stage] or (measured["stage2"] if stage == "stage2 (aux kept)" else [])
+        if not v:
+            gaps.append(stage)
+            md.write(f"| {stage} | 0 | -- | {n} | -- |\n")
+            continue
+        med = float(np.median(v))
+        total += n * med
+        md.write(f"| {stage} | {len(measured[stage])} | {med:.0f} | {n} | {n * med:.0f} |\n")
+    rule_s = sum(sum(v.values()) for v in rule.values())
+    total += rule_s
+    missing_rules = [r for r in RULE_ROWS if r not in rule]
+    gaps += [f"rule row {r}" for r in missing_rules]
+    md.write(f"| rule-based rows ({', '.join(sorted(rule)) or 'none'}) | {len(rule)} | -- | 1 each | {rule_s:.0f} |\n")
+    md.write(f"\nProjected: {total:.0f} s = **{total / 3600:.2f} h** against the {budget_h:g} h budget"
+             + (f" ({'within' if total <= budget_h * 3600 else 'over'} it)" if not gaps else
+                f"; not measured yet, so left out: {', '.join(gaps)}") + ".\n")
     return md.getvalue()
 
 
