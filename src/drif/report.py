@@ -357,8 +357,8 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
     committed runs of the paper's variants measured. A shared artifact (dataset, label cache,
     stage-1 checkpoint) counts once, at the longest time any run using it spent on it (the run
     that built it; the others only read it)."""
-    built: dict = {"collect": {}, "label": {}, "stage1": {}}
     art_of = {"collect": "dataset", "label": "labels", "stage1": "stage1"}
+    built: dict = {stage: {} for stage in art_of}   # stage -> artifact id -> the time it took to build
     stage2 = {"stage2": [], "stage2 (aux kept)": []}
     evals, rule = {}, {}                  # evaluation key -> the time it took to build
     for name in sorted(runs):
@@ -371,8 +371,8 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
             t_eval = ev.get("built_in_s") if ev.get("reused") else w.get("eval")
             if t_eval is not None:
                 into = rule.setdefault(name, {}) if name in RULE_ROWS else evals
-                key = ev.get("key", f"{name}/{seed}")
-                into[key] = max(into.get(key, 0.0), float(t_eval))
+                ekey = ev.get("key", f"{name}/{seed}")
+                into[ekey] = max(into.get(ekey, 0.0), float(t_eval))
             if name in RULE_ROWS:
                 continue
             for stage, key in art_of.items():
@@ -387,7 +387,7 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
              "| stage | measured | median s | needed | subtotal s |\n|---|---|---|---|---|\n")
     total, gaps = 0.0, []
     for stage, n in SWEEP_COUNTS.items():
-        v = measured[stage] or (measured["stage2"] if stage == "stage2 (aux kept)" else [])
+        v = measured[stage]
         if not v:
             gaps.append(stage)
             md.write(f"| {stage} | 0 | -- | {n} | -- |\n")

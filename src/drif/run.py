@@ -165,7 +165,6 @@ def run(cfg: DictConfig) -> dict:
     from drif.sim.routes import write_suite
 
     validate(cfg)
-    sha = git_sha()                          # read now: the code this run starts with, not what it ends beside
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:
@@ -184,6 +183,7 @@ def run(cfg: DictConfig) -> dict:
                               "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
+    sha = git_sha()                          # read now: the code this run starts with, not what it ends beside
     os.makedirs(out, exist_ok=True)
     _atomic_text(os.path.join(out, "config.yaml"), OmegaConf.to_yaml(cfg, resolve=True))
     wall = {}
