@@ -1,0 +1,112 @@
+"""Is stage-2 training bit-reproducible on this CPU, alone and under load?
+
+Trains the first ``--steps`` stage-2 steps of a variant (the real ``drif.train.train_stage``,
+from the real stage-1 checkpoint, on the real label cache of the default scale) several times
+in fresh processes, and prints for each repeat the first step whose loss or gradients differ
+from the first repeat. ``--busy N`` runs N busy-looping processes beside every repeat after the
+first, the way a run shares the machine with the test suite or a second job.
+
+    python bench/determinism_probe.py --ablation absolute --steps 300 --repeats 3 --busy 2
+
+Needs a finished default-scale run of that variant's inputs (its label cache and stage-1
+checkpoint under ``cache/``); it names what is missing otherwise.
+"""
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path[:0] = [os.path.join(ROOT, "src")]
+
+
+def child(ablation: str, steps: int, dst: str, seed: int) -> None:
+    """One training in this process; writes one record per step to ``dst``."""
+    import torch
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+    import drif.train as T
+    from drif.collect import CollectConfig, dataset_id
+    from drif.dataset import CachedFrames, cache_id
+    from drif.pipeline import build_model, frame_config, split, stage1_key
+    from drif.run import CONF_DIR
+    with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[f"+ablation={ablation}", f"seed={seed}"])
+    cache = os.path.join(ROOT, cfg.paths.cache)
+    did = dataset_id(CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride),
+                                   workers=int(cfg.data.workers)))
+    lab = os.path.join(cache, "labels", cache_id(os.path.join(cache, "datasets", did), frame_config(cfg)))
+    s1 = os.path.join(cache, "stage1", T.config_digest(stage1_key(cfg, did)), "final.pt")
+    for need in (os.path.join(lab, "index.json"), s1):
+        if not os.path.exists(need):
+            sys.exit(f"determinism_probe: {need} is missing; run `python -m drif.run +ablation={ablation} "
+                     f"seed={seed}` once to build it")
+    frames = CachedFrames(lab)
+    tr, va = split(frames.meta["routes"], float(cfg.data.val_fraction))
+    bs = int(cfg.train.stage2.batch_size)
+    train_data, val_data = CachedFrames(lab, tr[: steps * bs]), CachedFrames(lab, va[:bs])
+    log = []
+    losses = T.compute_losses
+
+    def spy(*a, **k):
+        out = losses(*a, **k)
+        log.append({"loss": {n: float(v.detach()).hex() for n, v in out.items()}})
+        return out
+
+    step = torch.amp.GradScaler.step
+
+    def hashed_step(self, opt, *a, **k):
+        ps = [p for g in opt.param_groups for p in g["params"] if p.grad is not None]
+        log[-1]["grad"] = hashlib.sha1(b"".join(p.grad.numpy().tobytes() for p in ps)).hexdigest()[:12]
+        return step(self, opt, *a, **k)
+
+    T.compute_losses, torch.amp.GradScaler.step = spy, hashed_step
+    model, mc = build_model(cfg, frames.meta["bev_channels"])
+    opt = OmegaConf.to_container(cfg.train.stage2, resolve=True)
+    opt["epochs"] = 1
+    with tempfile.TemporaryDirectory() as out:
+        T.train_stage(2, model, train_data, val_data, frames.grid, mc["heads"], opt,
+                      OmegaConf.to_container(cfg.train.loss_weights, resolve=True), out, {"probe": ablation},
+                      s1, bool(cfg.train.stage2_aux), seed, "cpu", False)
+    with open(dst, "w") as f:
+        json.dump(log, f)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ablation", default="absolute")
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--busy", type=int, default=2, help="busy processes beside every repeat after the first")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child:
+        return child(a.ablation, a.steps, a.child, a.seed)
+    tmp = tempfile.mkdtemp()
+    logs = []
+    for r in range(a.repeats):
+        busy = [] if r == 0 else [subprocess.Popen([sys.executable, "-c", "while 1: pass"]) for _ in range(a.busy)]
+        dst = os.path.join(tmp, f"repeat_{r}.json")
+        try:
+            subprocess.run([sys.executable, __file__, "--ablation", a.ablation, "--steps", str(a.steps),
+                            "--seed", str(a.seed), "--child", dst], check=True, stderr=subprocess.DEVNULL)
+        finally:
+            for p in busy:
+                p.kill()
+        with open(dst) as f:
+            logs.append(json.load(f))
+        if r == 0:
+            print(f"{a.ablation} seed {a.seed}: repeat 0 alone, {len(logs[0])} steps (the reference)")
+            continue
+        diff = [k for k, (x, y) in enumerate(zip(logs[0], logs[r])) if x != y]
+        where = f"first differs at step {diff[0]} ({len(diff)} of {len(logs[0])} steps differ)" if diff else \
+            f"identical for all {len(logs[0])} steps"
+        print(f"{a.ablation} seed {a.seed}: repeat {r} beside {a.busy} busy processes: {where}")
+
+
+if __name__ == "__main__":
+    main()
