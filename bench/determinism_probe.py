@@ -15,6 +15,7 @@ import argparse
 import hashlib
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -86,6 +87,7 @@ def main():
     a = ap.parse_args()
     if a.child:
         return child(a.ablation, a.steps, a.child, a.seed)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))   # so `finally` stops the busy processes
     tmp = tempfile.mkdtemp()
     logs = []
     for r in range(a.repeats):
