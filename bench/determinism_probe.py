@@ -30,17 +30,14 @@ def child(ablation: str, steps: int, dst: str, seed: int) -> None:
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
     import drif.train as T
-    from drif.collect import CollectConfig, dataset_id
-    from drif.dataset import CachedFrames, cache_id
-    from drif.pipeline import build_model, frame_config, split, stage1_key
+    from drif.dataset import CachedFrames
+    from drif.pipeline import artifacts, build_model, split
     from drif.run import CONF_DIR
     with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
         cfg = compose(config_name="config", overrides=[f"+ablation={ablation}", f"seed={seed}"])
-    cache = os.path.join(ROOT, cfg.paths.cache)
-    did = dataset_id(CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride),
-                                   workers=int(cfg.data.workers)))
-    lab = os.path.join(cache, "labels", cache_id(os.path.join(cache, "datasets", did), frame_config(cfg)))
-    s1 = os.path.join(cache, "stage1", T.config_digest(stage1_key(cfg, did)), "final.pt")
+    os.chdir(ROOT)                                        # paths.cache is relative to the project root
+    art = artifacts(cfg)
+    lab, s1 = art["labels"], os.path.join(art["stage1"], "final.pt")
     for need in (os.path.join(lab, "index.json"), s1):
         if not os.path.exists(need):
             sys.exit(f"determinism_probe: {need} is missing; run `python -m drif.run +ablation={ablation} "
@@ -88,17 +85,19 @@ def main():
     if a.child:
         return child(a.ablation, a.steps, a.child, a.seed)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))   # so `finally` stops the busy processes
-    tmp = tempfile.mkdtemp()
+    tmp = tempfile.TemporaryDirectory()
     logs = []
     for r in range(a.repeats):
         busy = [] if r == 0 else [subprocess.Popen([sys.executable, "-c", "while 1: pass"]) for _ in range(a.busy)]
-        dst = os.path.join(tmp, f"repeat_{r}.json")
+        dst = os.path.join(tmp.name, f"repeat_{r}.json")
         try:
-            subprocess.run([sys.executable, __file__, "--ablation", a.ablation, "--steps", str(a.steps),
-                            "--seed", str(a.seed), "--child", dst], check=True, stderr=subprocess.DEVNULL)
+            res = subprocess.run([sys.executable, __file__, "--ablation", a.ablation, "--steps", str(a.steps),
+                                  "--seed", str(a.seed), "--child", dst], stderr=subprocess.PIPE, text=True)
         finally:
             for p in busy:
                 p.kill()
+        if res.returncode:                     # the child's stderr is library warnings but for its last line
+            sys.exit(res.stderr.strip().splitlines()[-1] if res.stderr.strip() else f"repeat {r} failed")
         with open(dst) as f:
             logs.append(json.load(f))
         if r == 0:

@@ -84,29 +84,41 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
     return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind")), c
 
 
+def artifacts(cfg) -> dict:
+    """Where ``cfg``'s content-addressed training artifacts live (built or not): the collection
+    config and dataset folder, the frame config and label-cache folder, the stage-1 key and folder."""
+    from drif.collect import CollectConfig, dataset_id
+    from drif.dataset import cache_id
+    cache = cfg.paths.cache
+    ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers))
+    did = dataset_id(ccfg)
+    dataset = os.path.join(cache, "datasets", did)
+    fcfg = frame_config(cfg)
+    key = stage1_key(cfg, did)
+    return {"collect": ccfg, "dataset_id": did, "dataset": dataset, "frame": fcfg,
+            "labels": os.path.join(cache, "labels", cache_id(dataset, fcfg)),
+            "stage1_key": key, "stage1": os.path.join(cache, "stage1", config_digest(key))}
+
+
 def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     """Make sure every training artifact exists; returns paths and wall times per stage."""
-    from drif.collect import CollectConfig, collect, dataset_id
+    from drif.collect import collect
     from drif.dataset import CachedFrames, build_label_cache
     from drif.train import train_stage
-    cache = cfg.paths.cache
+    art = artifacts(cfg)
     times = {}
     # ---- data
     t = time.time()
-    ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers))
-    did = dataset_id(ccfg)
-    ds_root = os.path.join(cache, "datasets", did)
+    ccfg, did, ds_root = art["collect"], art["dataset_id"], art["dataset"]
     reused = build_once(ds_root, os.path.join(ds_root, "manifest.json"),
-                        lambda: collect(ccfg, os.path.join(cache, "datasets"), progress))
+                        lambda: collect(ccfg, os.path.dirname(ds_root), progress))
     _log(f"dataset {did}: {'reused' if reused else 'collected'}")
     times["collect"] = round(time.time() - t, 1)
     # ---- labels
     t = time.time()
-    fcfg = frame_config(cfg)
-    lab_root = os.path.join(cache, "labels")
+    fcfg, lab_dir = art["frame"], art["labels"]
+    lab_root = os.path.dirname(lab_dir)
     os.makedirs(lab_root, exist_ok=True)
-    from drif.dataset import cache_id
-    lab_dir = os.path.join(lab_root, cache_id(ds_root, fcfg))
     reused = build_once(lab_dir, os.path.join(lab_dir, "index.json"),
                         lambda: build_label_cache(ds_root, fcfg, lab_root, int(cfg.data.workers), progress))
     _log(f"labels {os.path.basename(lab_dir)}: {'reused' if reused else 'built'}")
@@ -118,8 +130,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     lw = OmegaConf.to_container(cfg.train.loss_weights, resolve=True)
     # ---- stage 1 (shared, content-addressed)
     t = time.time()
-    key = stage1_key(cfg, did)
-    s1 = os.path.join(cache, "stage1", config_digest(key))
+    key, s1 = art["stage1_key"], art["stage1"]
     s1_final = os.path.join(s1, "final.pt")
     def train1():
         model, mc = build_model(cfg, in_ch, stage=1)
