@@ -8,6 +8,11 @@ first, the way a run shares the machine with the test suite or a second job.
 
     python bench/determinism_probe.py --ablation absolute --steps 300 --repeats 3 --busy 2
 
+A differing repeat names the records that differ at its first differing step: the losses, each
+parameter's gradient (``grad.<name>``) and each parameter after the optimizer step
+(``after.<name>``). That is how the first-``sqrt`` effect that ``drif.train.warm_up_cpu_math``
+absorbs was found: loss and gradients equal, ``after.enc.body.0.0.weight`` different, at step 0.
+
 Needs a finished default-scale run of that variant's inputs (its label cache and stage-1
 checkpoint under ``cache/``); it names what is missing otherwise.
 """
@@ -57,9 +62,13 @@ def child(ablation: str, steps: int, dst: str, seed: int) -> None:
     step = torch.amp.GradScaler.step
 
     def hashed_step(self, opt, *a, **k):
-        ps = [p for g in opt.param_groups for p in g["params"] if p.grad is not None]
-        log[-1]["grad"] = hashlib.sha1(b"".join(p.grad.numpy().tobytes() for p in ps)).hexdigest()[:12]
-        return step(self, opt, *a, **k)
+        for n, p in model.named_parameters():         # per tensor, so a difference names its layer
+            if p.grad is not None:
+                log[-1][f"grad.{n}"] = hashlib.sha1(p.grad.numpy().tobytes()).hexdigest()[:10]
+        out = step(self, opt, *a, **k)
+        for n, p in model.named_parameters():
+            log[-1][f"after.{n}"] = hashlib.sha1(p.detach().numpy().tobytes()).hexdigest()[:10]
+        return out
 
     T.compute_losses, torch.amp.GradScaler.step = spy, hashed_step
     model, mc = build_model(cfg, frames.meta["bev_channels"])
@@ -104,8 +113,13 @@ def main():
             print(f"{a.ablation} seed {a.seed}: repeat 0 alone, {len(logs[0])} steps (the reference)")
             continue
         diff = [k for k, (x, y) in enumerate(zip(logs[0], logs[r])) if x != y]
-        where = f"first differs at step {diff[0]} ({len(diff)} of {len(logs[0])} steps differ)" if diff else \
-            f"identical for all {len(logs[0])} steps"
+        if diff:
+            x, y = logs[0][diff[0]], logs[r][diff[0]]
+            what = [k for k in x if x[k] != y.get(k)]
+            where = (f"first differs at step {diff[0]} ({len(diff)} of {len(logs[0])} steps differ); there "
+                     f"{len(what)} of {len(x)} records differ: {', '.join(what[:12])}")
+        else:
+            where = f"identical for all {len(logs[0])} steps"
         print(f"{a.ablation} seed {a.seed}: repeat {r} beside {a.busy} busy processes: {where}")
 
 

@@ -15,7 +15,7 @@ import synthetic
 from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
 from drif.pipeline import build_model, stage1_key
 from drif.sensor import GridConfig
-from drif.train import config_digest, stage_outputs, to_torch, train_stage
+from drif.train import config_digest, stage_outputs, to_torch, train_stage, warm_up_cpu_math
 from test_config import ABLATIONS, _compose
 
 LEARNED = [a for a in ABLATIONS if a not in ("expert", "sanity_stop", "sanity_cruise")]
@@ -177,3 +177,13 @@ def test_torchrun_data_parallel_on_cpu(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "RANK 0 OK" in r.stdout and "RANK 1 OK" in r.stdout
     assert (tmp_path / "o" / "final.pt").exists()
+
+
+def test_the_cpu_warm_up_leaves_the_random_streams_alone():
+    """warm_up_cpu_math runs before every CPU training; it must not draw from torch's RNG, or the
+    weights of every run would change with it."""
+    torch.manual_seed(3)
+    expected = torch.rand(8)
+    torch.manual_seed(3)
+    warm_up_cpu_math()
+    assert torch.equal(torch.rand(8), expected)

@@ -58,6 +58,22 @@ def _save(obj, path):
     os.replace(tmp, path)
 
 
+def warm_up_cpu_math() -> None:
+    """Call the CPU math kernels the optimizer uses once, on throwaway tensors, before training.
+
+    On this project's CPU build (torch 2.13, MKL VML), the first ``torch.sqrt`` of a training
+    process now and then (about 1 process in 8 when the cores are busy) returns a less accurate
+    result than every later call. AdamW's first step then differs, and the whole run diverges
+    from an identical rerun (``bench/determinism_probe.py`` measures it). Taking that first
+    call here leaves every real step on the normal path; it changes no result of a run that was
+    not hit."""
+    x = torch.linspace(1e-12, 1.0, 4096)
+    for _ in range(2):
+        y = x.sqrt() / 0.5
+        y.add_(1e-8)
+        x.clone().addcdiv_(x, y, value=-1e-3).lerp_(x, 0.1).addcmul_(x, x, value=1e-3)
+
+
 # ------------------------------------------------------------------------------ metrics
 def stage_outputs(heads: set, stage: int, stage2_aux: bool) -> set:
     """The heads a stage trains (and computes): aux in stage 1; the rest, plus aux if
@@ -142,6 +158,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     last = os.path.join(out_dir, "last.pt")
     digest = config_digest(run_config)
     torch.manual_seed(seed)
+    if dev.type == "cpu":
+        warm_up_cpu_math()
     model.to(dev)
     opt = torch.optim.AdamW(model.parameters(), lr=opt_cfg["lr"], weight_decay=opt_cfg.get("weight_decay", 0.01))
     epochs = int(opt_cfg["epochs"])
