@@ -2,8 +2,8 @@
 
 Trains the first ``--steps`` stage-2 steps of a variant (the real ``drif.train.train_stage``,
 from the real stage-1 checkpoint, on the real label cache of the default scale) several times
-in fresh processes, and prints for each repeat the first step whose loss or gradients differ
-from the first repeat. ``--busy N`` runs N busy-looping processes beside every repeat after the
+in fresh processes, and prints for each repeat the first step whose losses, gradients or
+updated parameters differ from the first repeat's. ``--busy N`` runs N busy-looping processes beside every repeat after the
 first, the way a run shares the machine with the test suite or a second job.
 
     python bench/determinism_probe.py --ablation absolute --steps 300 --repeats 3 --busy 2

@@ -62,8 +62,8 @@ def warm_up_cpu_math() -> None:
     """Call the CPU math kernels the optimizer uses once, on throwaway tensors, before training.
 
     On this project's CPU build (torch 2.13, MKL VML), the first ``torch.sqrt`` of a training
-    process now and then (about 1 process in 8 when the cores are busy) returns a less accurate
-    result than every later call. AdamW's first step then differs, and the whole run diverges
+    process now and then (7 of 68 probe processes with the cores busy) returns other values
+    than every later call on the same input; why is not known. AdamW's first step then differs, and the whole run diverges
     from an identical rerun (``bench/determinism_probe.py`` measures it). Taking that first
     call here leaves every real step on the normal path; it changes no result of a run that was
     not hit."""
