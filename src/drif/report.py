@@ -205,9 +205,11 @@ def bar_chart(table, columns, title, path):
         ax.bar(x + 0.2, [p if p is not None else 0 for p in papers], 0.4, alpha=0.5, label="paper")
         ax.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
         ax.set_title(LABELS[c])
-    axes[0].legend(fontsize=8)
+    # one legend for the figure, above the panels, so it never covers a bar
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper right", ncol=2, fontsize=8, frameon=False)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     from drif.figures import save_figure
     save_figure(fig, path, 100)
 
