@@ -113,3 +113,19 @@ def test_sweep_projection_counts_shared_artifacts_once_and_names_what_is_missing
     total = 100 + 40 + 55 * 6 + 21 * 21 + 30 * 9 + 40 * 30 + 200
     assert f"Projected: {total} s" in md
     assert "left out: rule row sanity_stop, rule row sanity_cruise" in md
+
+
+def test_suite_check_names_runs_that_drove_other_routes():
+    from drif.report import paired, suite_check
+
+    def recs(ids):
+        return [{"route_id": i, "scores": {"score_composed": 50.0}, "drif": {}} for i in ids]
+    same = [f"r{k}" for k in range(10)]
+    other = same[:8] + ["x8", "x9"]               # two routes built differently
+    runs = {"a": {0: {"records": recs(same)}, 1: {"records": recs(same)}},
+            "b": {0: {"records": recs(same)}, 1: {"records": recs(other)}}}
+    text = suite_check(runs)
+    assert "3 runs drove the most common suite (10 routes)" in text
+    assert "- b s1: 8 of 10 route ids shared, 2 others" in text and "a s0" not in text.split("these did not")[1]
+    assert paired(runs, "a", "b", "DS")[2] == 18            # the pairing keeps only the shared routes
+    assert "All 2 runs drove the same routes." in suite_check({"a": runs["a"]})

@@ -251,7 +251,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = (seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs) + "\n"
+    extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs) + "\n"
              + sweep_projection(runs, in_tables))
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
@@ -265,12 +265,38 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     return out
 
 
+def suite_check(runs) -> str:
+    """Were all runs evaluated on the same routes? Route ids are hashes of each route's content,
+    so a run whose set of ids differs from the most common one drove (partly) other routes, e.g.
+    a suite built on a CPU whose floating-point kernels round differently. Paired comparisons
+    then use only the routes both runs have."""
+    suites: dict = {}
+    for name in sorted(runs):
+        for seed in sorted(runs[name]):
+            ids = frozenset(r["route_id"] for r in runs[name][seed]["records"])
+            if ids:
+                suites.setdefault(ids, []).append(f"{name} s{seed}")
+    md = io.StringIO()
+    md.write("**Route suites** (sets of route ids among the runs' records)\n\n")
+    if len(suites) <= 1:
+        md.write(f"All {sum(len(v) for v in suites.values())} runs drove the same routes.\n")
+        return md.getvalue()
+    common = max(suites, key=lambda k: (len(suites[k]), sorted(k)))
+    md.write(f"{len(suites[common])} runs drove the most common suite ({len(common)} routes); "
+             "these did not, so their paired comparisons use only the shared routes:\n\n")
+    for ids, names in sorted(suites.items(), key=lambda kv: kv[1]):
+        if ids is not common:
+            md.write(f"- {', '.join(names)}: {len(ids & common)} of {len(common)} route ids shared, "
+                     f"{len(ids - common)} others\n")
+    return md.getvalue()
+
+
 def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
     """Is the default scale big enough? DS per seed of every variant with two or more seeds,
     next to the DS gaps the paper reports between the rows its claims compare."""
     md = io.StringIO()
-    md.write("**Seed-to-seed spread of DS** (same suite, same data; seeds change initialisation, "
-             "data order and stage 1)\n\n| Setting | DS per seed | mean | std | max - min |\n|---|---|---|---|---|\n")
+    md.write("**Seed-to-seed spread of DS** (seeds change initialisation, data order and stage 1; "
+             "the suite and the data are the same unless the route-suite check above says otherwise)\n\n| Setting | DS per seed | mean | std | max - min |\n|---|---|---|---|---|\n")
     spread = {}
     for name in sorted(runs):
         ds = [runs[name][k]["metrics"]["DS"] for k in sorted(runs[name])]
