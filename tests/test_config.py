@@ -106,6 +106,8 @@ def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):
     R.run(cfg)
     summary = json.loads((tmp_path / "runs" / "sanity_stop" / "seed_0" / "run.json").read_text())
     assert summary["provenance"]["git_sha"] == "start"
+    cpu = summary["provenance"]["cpu"]                       # which numpy kernels made these numbers
+    assert cpu["machine"] and cpu["numpy_simd"] and all(isinstance(f, str) for f in cpu["numpy_simd"])
 
 
 @pytest.mark.parametrize("launcher", ["local", "slurm", "slurm_local"])

@@ -152,6 +152,26 @@ def git_sha() -> str | None:
         return None
 
 
+def cpu_level() -> dict:
+    """The CPU and the numpy SIMD targets this process runs with. Numpy picks its float64 kernels
+    (sin, cos, arctan2, ...) by CPU feature level, and they can round differently in the last bit:
+    a route suite built on an AVX2-only CPU differed from the AVX-512 machines' in 11 of 220
+    routes. Results are bit-reproducible between machines of the same level only."""
+    import platform
+    try:
+        from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
+        simd = list(__cpu_baseline__) + [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    except ImportError:                     # numpy moved its private module
+        simd = None
+    model = None
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), None)
+    except OSError:
+        pass
+    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": simd}
+
+
 def _atomic_text(path: str, text: str) -> None:
     tmp = f"{path}.tmp"
     with open(tmp, "w") as f:
@@ -225,7 +245,7 @@ def run(cfg: DictConfig) -> dict:
     t_eval = time.time() - t0
     metrics = scoring.write_outputs(out, logs)
     summary = {"name": cfg.name, "seed": cfg.seed, "metrics": metrics,
-               "provenance": {"git_sha": sha, "config_hash": config_hash(cfg),
+               "provenance": {"git_sha": sha, "config_hash": config_hash(cfg), "cpu": cpu_level(),
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
