@@ -155,8 +155,8 @@ def git_sha() -> str | None:
 def cpu_level() -> dict:
     """The CPU and the numpy SIMD targets this process runs with. Numpy picks its float64 kernels
     (sin, cos, arctan2, ...) by CPU feature level, and they can round differently in the last bit:
-    a route suite built on an AVX2-only CPU differed from the AVX-512 machines' in 11 of 220
-    routes. Results are bit-reproducible between machines of the same level only."""
+    a route suite built on an AVX2-only CPU differed from the earlier machines' in 11 of 220
+    routes (those machines presumably had AVX-512; their level was not recorded, hence this)."""
     import platform
     try:
         from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
