@@ -17,6 +17,9 @@ import numpy as np
 from drif.sim.geometry import box_corners
 
 
+_GRID_CACHE: dict = {}      # per-grid constants: cell centres, their distances and ray indices
+
+
 @dataclass
 class GridConfig:
     x_min: float = -16.0
@@ -30,11 +33,30 @@ class GridConfig:
         return int(round((self.x_max - self.x_min) / self.res)), int(round((self.y_max - self.y_min) / self.res))
 
     def cell_centers(self) -> np.ndarray:
-        """(H, W, 2) ego-frame coordinates of the cell centres."""
-        h, w = self.shape
-        xs = self.x_max - (np.arange(h) + 0.5) * self.res
-        ys = self.y_min + (np.arange(w) + 0.5) * self.res
-        return np.stack(np.meshgrid(xs, ys, indexing="ij"), -1)
+        """(H, W, 2) ego-frame coordinates of the cell centres (computed once per grid; read-only)."""
+        key = (self.x_min, self.x_max, self.y_min, self.y_max, self.res)
+        cc = _GRID_CACHE.get(key)
+        if cc is None:
+            h, w = self.shape
+            xs = self.x_max - (np.arange(h) + 0.5) * self.res
+            ys = self.y_min + (np.arange(w) + 0.5) * self.res
+            cc = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1)
+            cc.flags.writeable = False
+            _GRID_CACHE[key] = cc
+        return cc
+
+    def cell_polar(self, n_rays: int) -> tuple[np.ndarray, np.ndarray]:
+        """(H, W) distance of each cell centre from the ego, and the index of the ray through it."""
+        key = (self.x_min, self.x_max, self.y_min, self.y_max, self.res, n_rays)
+        out = _GRID_CACHE.get(key)
+        if out is None:
+            cc = self.cell_centers()
+            dist = np.hypot(cc[..., 0], cc[..., 1])
+            ang = np.arctan2(cc[..., 1], cc[..., 0]) % (2 * np.pi)
+            k = np.round(ang / (2 * np.pi) * n_rays).astype(np.int64) % n_rays
+            dist.flags.writeable = k.flags.writeable = False
+            out = _GRID_CACHE[key] = (dist, k)
+        return out
 
     def index(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row, column and in-grid mask of ego-frame points (M, 2)."""
@@ -83,6 +105,13 @@ def cast_rays(origin, boxes: np.ndarray, n_rays: int, max_range: float, heading:
     if len(boxes) == 0:
         return np.full(n_rays, max_range)
     p = boxes.reshape(-1, 4, 2)
+    # a box wholly beyond max_range can only give hits that the final min() caps anyway
+    ctr = p.mean(1)
+    rad = np.sqrt(((p - ctr[:, None]) ** 2).sum(-1)).max(1)
+    dc = ctr - np.asarray(origin, float)
+    p = p[np.sqrt((dc * dc).sum(1)) - rad <= max_range + 1.0]       # 1 m: far above rounding
+    if len(p) == 0:
+        return np.full(n_rays, max_range)
     a = p.reshape(-1, 2)
     b = np.roll(p, -1, axis=1).reshape(-1, 2)
     e = b - a                                                           # S, 2
@@ -119,10 +148,7 @@ def scan(ego_pose, boxes_world: np.ndarray, cfg: SensorConfig, rng) -> dict:
 
 def visible_mask(grid: GridConfig, ranges: np.ndarray, n_rays: int) -> np.ndarray:
     """Cells a ray passes through before its first return (the free space the sensor saw)."""
-    cc = grid.cell_centers()
-    dist = np.hypot(cc[..., 0], cc[..., 1])
-    ang = np.arctan2(cc[..., 1], cc[..., 0]) % (2 * np.pi)
-    k = np.round(ang / (2 * np.pi) * n_rays).astype(np.int64) % n_rays
+    dist, k = grid.cell_polar(n_rays)
     return (dist < ranges[k] - 0.3).astype(np.float32)
 
 
@@ -156,8 +182,7 @@ def features(grid: GridConfig, cfg: SensorConfig, pose, sweep: dict, past: list,
         chans.append(rasterize(grid, to_ego(hw, pose) if len(hw) else hw))
     vis = visible_mask(grid, sweep["ranges"], cfg.n_rays)
     chans.append(vis)
-    cc = grid.cell_centers()
-    dist = np.hypot(cc[..., 0], cc[..., 1])
+    dist = grid.cell_polar(cfg.n_rays)[0]
     ground = vis * maps["drivable"] * (dist < cfg.ground_range) * (rng.random((h, w)) >= cfg.ground_dropout)
     mark = vis * maps["marking"] * (dist < cfg.marking_range) * (rng.random((h, w)) >= cfg.marking_dropout)
     chans += [ground.astype(np.float32), mark.astype(np.float32)]
@@ -222,7 +247,7 @@ class OnlineSensor:
             if sl.kind != "light":
                 continue
             p = next(iter(sl.at))
-            xy = env.layout.paths[p].at(np.array([sl.at[p]]))[0][0]
+            xy = env.layout.paths[p].point_at(sl.at[p])
             lights.append((xy, env.layout.cycle.state(sl.group, env.t)))
         self.tick += 1
         return features(self.grid, self.cfg, pose, sweep, past, MapRaster.sensor_maps(static), lights, boxes, rng)

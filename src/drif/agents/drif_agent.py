@@ -78,7 +78,7 @@ class DRiFAgent(Agent):
         if self.creep is not None:
             self.creep.reset()
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def act(self, obs, privileged=None):
         bev = torch.as_tensor(obs["bev"][None], device=self.device)
         ego = torch.as_tensor(obs["ego_vec"][None], device=self.device)

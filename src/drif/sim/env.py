@@ -46,6 +46,50 @@ class EgoVehicle(Vehicle):
         self.speed = float(np.clip(self.speed, 0.0, self.MAX_SPEED))
 
 
+#: Slack added to every distance pre-check that skips a pair of vehicles [m]: far more than the
+#: rounding difference between a vectorised distance and highway-env's ``np.linalg.norm`` (1e-12 m
+#: at these scales), so a skipped pair is one the exact check would have rejected too.
+PRECHECK_SLACK_M = 1e-3
+
+
+def _pair_distances(xy: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """(N, K) Euclidean distances between two point sets, for conservative pre-checks only."""
+    d = xy[:, None, :] - other[None, :, :]
+    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+
+
+class DrifRoad(Road):
+    """highway-env's ``Road`` with the same step, minus the pairs that cannot collide.
+
+    ``Road.step`` calls ``handle_collisions`` on every pair of vehicles and every vehicle-object
+    pair, and each call starts with the spherical pre-check of ``_is_colliding`` (distance above
+    the half diagonals plus ``speed * dt``: no contact, nothing changes). Here that pre-check is
+    done for all pairs at once, with :data:`PRECHECK_SLACK_M` of slack, and ``handle_collisions``
+    runs, in highway-env's order, on the pairs that pass; the result is the same as
+    ``Road.step``'s, bit for bit."""
+
+    def step(self, dt: float) -> None:
+        for vehicle in self.vehicles:
+            vehicle.step(dt)
+        vs, objs = self.vehicles, self.objects
+        if not vs:
+            return
+        xy = np.array([v.position for v in vs], float).reshape(-1, 2)
+        half = np.array([v.diagonal for v in vs], float) / 2
+        reach = half + np.array([v.speed for v in vs], float) * dt + PRECHECK_SLACK_M
+        near = _pair_distances(xy, xy) <= reach[:, None] + half[None, :]
+        if objs:
+            oxy = np.array([o.position for o in objs], float).reshape(-1, 2)
+            ohalf = np.array([o.diagonal for o in objs], float) / 2
+            near_obj = _pair_distances(xy, oxy) <= reach[:, None] + ohalf[None, :]
+        for i, vehicle in enumerate(vs):
+            for j in np.flatnonzero(near[i, i + 1:]):
+                vehicle.handle_collisions(vs[i + 1 + j], dt)
+            if objs:
+                for j in np.flatnonzero(near_obj[i]):
+                    vehicle.handle_collisions(objs[j], dt)
+
+
 class DrifEnv(AbstractEnv):
     """Gymnasium environment for one route; ``config["route"]`` is the route spec dict."""
 
@@ -84,7 +128,7 @@ class DrifEnv(AbstractEnv):
         self.route = route
         self.rng = np.random.default_rng(route["seed"])
         self.layout = L.build(route["layout"], **route["layout_params"])
-        self.road = Road(network=self.layout.network, np_random=self.np_random, record_history=False)
+        self.road = DrifRoad(network=self.layout.network, np_random=self.np_random, record_history=False)
         self.traffic = TrafficManager(self.layout, DT)
         self.scenario = SCENARIOS[route["scenario"]]
         ego_spec = route["ego"]
@@ -206,7 +250,13 @@ class DrifEnv(AbstractEnv):
         dev = float(np.min(np.linalg.norm(self.ref.xy - ego.position, axis=1)))
         # collisions: ego against vehicles and static objects (highway-env polygons)
         n_veh = len(self.road.vehicles)
-        for k, o in enumerate(self.road.vehicles + self.road.objects):
+        others = self.road.vehicles + self.road.objects
+        # the same test as `np.linalg.norm(o.position - ego.position) > 12`, vectorised with slack
+        # first: only the objects it keeps are checked exactly
+        oxy = np.array([o.position for o in others], float).reshape(-1, 2)
+        close = np.flatnonzero(_pair_distances(np.asarray(ego.position, float)[None], oxy)[0] <= 12 + PRECHECK_SLACK_M)
+        for k in close:
+            o = others[k]
             if o is ego or np.linalg.norm(o.position - ego.position) > 12:
                 continue
             hit = ego._is_colliding(o, 0)[0]
@@ -220,8 +270,13 @@ class DrifEnv(AbstractEnv):
                             ego_speed=float(ego.speed))
                 if isinstance(o, Actor):
                     o.crashed = True
-        for i, a in enumerate(self.traffic.actors):
-            for b in self.traffic.actors[i + 1:]:
+        acts = self.traffic.actors
+        if len(acts) > 1:
+            axy = np.array([a.position for a in acts], float)
+            half = np.array([a.diagonal for a in acts], float) / 2
+            cand = _pair_distances(axy, axy) < half[:, None] + half[None, :] + PRECHECK_SLACK_M
+            for i, j in zip(*np.nonzero(np.triu(cand, 1))):      # row-major: the order of the pair loop
+                a, b = acts[i], acts[j]
                 if np.linalg.norm(a.position - b.position) < (a.diagonal + b.diagonal) / 2 and a._is_colliding(b, 0)[0]:
                     self.bg_crashes += 1
         # road boundary: the ego is off every lane of the layout -> layout collision
@@ -311,7 +366,7 @@ class DrifEnv(AbstractEnv):
         acc = (ego.speed - self._prev_speed) / DT
         yr = ((ego.heading - self._prev_heading + np.pi) % (2 * np.pi) - np.pi) / DT
         self._prev_speed, self._prev_heading = ego.speed, ego.heading
-        nav = self.to_ego(self.ref.at(np.array([min(self.progress + 25.0, self.ref.length)]))[0])[0]
+        nav = self.to_ego(self.ref.point_at(min(self.progress + 25.0, self.ref.length))[None])[0]
         obs = {"ego_state": np.array([ego.speed, acc, yr], np.float32),
                "command": self.command(), "nav_point": nav.astype(np.float32)}
         if getattr(self, "sensor", None) is not None:

@@ -34,16 +34,21 @@ class Path:
         self.width = float(width)
         self.name = name
         self._dir = d / self.seg_len[:, None]
-        self._window_cache: dict = {}
 
     # ----------------------------------------------------------------- queries
     def at(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Position(s) and heading(s) at arc length ``s`` (extrapolated linearly past the ends)."""
         s = np.asarray(s, dtype=float)
-        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.seg_len) - 1)
+        # np.minimum/np.maximum rather than np.clip: the same values, without np.clip's Python overhead
+        i = np.minimum(np.maximum(self.s.searchsorted(s, side="right") - 1, 0), len(self.seg_len) - 1)
         ds = s - self.s[i]
         xy = self.xy[i] + self._dir[i] * ds[..., None]
         return xy, self.seg_heading[i]
+
+    def point_at(self, s: float) -> np.ndarray:
+        """``at(np.array([s]))[0][0]`` for one arc length: the (2,) position, without the array round trip."""
+        i = min(max(int(self.s.searchsorted(s, side="right")) - 1, 0), len(self.seg_len) - 1)
+        return self.xy[i] + self._dir[i] * (float(s) - self.s[i])
 
     def pose(self, s, lat=0.0) -> tuple[np.ndarray, np.ndarray]:
         xy, h = self.at(s)
@@ -56,44 +61,71 @@ class Path:
 
         Points beyond the ends get ``s`` < 0 or > length (extrapolated along the end segments).
         """
-        p = np.atleast_2d(np.asarray(xy, dtype=float))
-        a = self.xy[:-1]
-        rel = p[:, None, :] - a[None, :, :]                      # M,S,2
-        t = np.einsum("msk,sk->ms", rel, self._dir)              # along each segment
-        tc = np.clip(t, 0.0, self.seg_len[None, :])
-        perp = rel - tc[..., None] * self._dir[None]
-        d2 = np.einsum("msk,msk->ms", perp, perp)
-        j = np.argmin(d2, axis=1)
-        m = np.arange(len(p))
-        tj = t[m, j]
-        # only extrapolate on the end segments
-        tj = np.where((j > 0) & (tj < 0), 0.0, tj)
-        tj = np.where((j < len(self.seg_len) - 1) & (tj > self.seg_len[j]), self.seg_len[j], tj)
-        s = self.s[j] + tj
-        dj = self._dir[j]
-        r = rel[m, j]
-        lat = -r[:, 0] * dj[:, 1] + r[:, 1] * dj[:, 0]
-        return s, lat
+        return self._project(np.atleast_2d(np.asarray(xy, dtype=float)), 0, len(self.seg_len))
 
     def project_window(self, xy, s_lo: float, s_hi: float) -> tuple[np.ndarray, np.ndarray]:
-        """Like :meth:`project`, restricted to the part of the path between s_lo and s_hi."""
-        i0 = max(0, int(np.searchsorted(self.s, s_lo)) - 1)
-        i1 = min(len(self.s), int(np.searchsorted(self.s, s_hi)) + 2)
+        """Like :meth:`project`, restricted to the part of the path between s_lo and s_hi (its
+        first and last segments extrapolate, as a path's end segments do)."""
+        i0 = max(0, int(self.s.searchsorted(s_lo)) - 1)
+        i1 = min(len(self.s), int(self.s.searchsorted(s_hi)) + 2)
         if i1 - i0 < 2:
             return self.project(xy)
-        sub = self._window_cache.get((i0, i1))
-        if sub is None:
-            sub = Path.__new__(Path)
-            sub.xy, sub.s, sub.seg_len = self.xy[i0:i1], self.s[i0:i1], self.seg_len[i0:i1 - 1]
-            sub._dir, sub.seg_heading = self._dir[i0:i1 - 1], self.seg_heading[i0:i1 - 1]
-            if len(self._window_cache) > 256:
-                self._window_cache.clear()
-            self._window_cache[(i0, i1)] = sub
-        s, lat = Path.project(sub, xy)
+        return self._project(np.atleast_2d(np.asarray(xy, dtype=float)), i0, i1 - 1)
+
+    def _project(self, p: np.ndarray, g0: int, g1: int) -> tuple[np.ndarray, np.ndarray]:
+        """Project points ``p`` (M,2) on segments ``g0 .. g1-1``: each point takes the nearest
+        segment (the first of equally near ones), its arc length and lateral offset there.
+
+        x and y are kept apart (contiguous (M, S) arrays): the same elementwise arithmetic as
+        ``np.einsum`` over (M, S, 2) arrays on this project's machines, in fewer passes."""
+        ax, ay, dx, dy, ln = self._soa
+        ax, ay, dx, dy, ln = ax[g0:g1], ay[g0:g1], dx[g0:g1], dy[g0:g1], ln[g0:g1]
+        if len(p) == 1:                      # the common case, with fewer numpy calls
+            rx, ry = p[0, 0] - ax, p[0, 1] - ay
+            t = rx * dx + ry * dy
+            tc = np.minimum(np.maximum(t, 0.0), ln)
+            qx, qy = rx - tc * dx, ry - tc * dy
+            k = int(np.argmin(qx * qx + qy * qy))
+            j, tj = g0 + k, t[k]
+            if j > g0 and tj < 0:
+                tj = 0.0
+            if j < g1 - 1 and tj > self.seg_len[j]:
+                tj = self.seg_len[j]
+            return (np.array([self.s[j] + tj]),
+                    np.array([-rx[k] * self._dir[j, 1] + ry[k] * self._dir[j, 0]]))
+        rx = p[:, 0:1] - ax                                   # M,S
+        ry = p[:, 1:2] - ay
+        t = rx * dx + ry * dy                                 # along each segment
+        tc = np.minimum(np.maximum(t, 0.0), ln)               # = np.clip, faster
+        px = rx - tc * dx
+        py = ry - tc * dy
+        k = np.argmin(px * px + py * py, axis=1)
+        m = np.arange(len(p))
+        j = g0 + k
+        tj = t[m, k]
+        # only extrapolate on the end segments
+        tj = np.where((j > g0) & (tj < 0), 0.0, tj)
+        tj = np.where((j < g1 - 1) & (tj > self.seg_len[j]), self.seg_len[j], tj)
+        s = self.s[j] + tj
+        lat = -rx[m, k] * self._dir[j, 1] + ry[m, k] * self._dir[j, 0]
         return s, lat
+
+    @property
+    def _soa(self) -> tuple:
+        """Segment starts, directions and lengths as separate contiguous arrays (made once)."""
+        soa = getattr(self, "_soa_cache", None)
+        if soa is None:
+            soa = self._soa_cache = tuple(np.ascontiguousarray(v) for v in (
+                self.xy[:-1, 0], self.xy[:-1, 1], self._dir[:, 0], self._dir[:, 1], self.seg_len))
+        return soa
 
     def heading_at(self, s) -> np.ndarray:
         return self.at(s)[1]
+
+    def heading_at_scalar(self, s: float) -> float:
+        """``heading_at(np.array([s]))[0]`` for one arc length, without the array round trip."""
+        i = int(self.s.searchsorted(s, side="right")) - 1
+        return self.seg_heading[min(max(i, 0), len(self.seg_len) - 1)]
 
     def sub(self, s0: float, s1: float, name: str | None = None) -> "Path":
         s0, s1 = max(0.0, s0), min(self.length, s1)

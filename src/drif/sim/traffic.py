@@ -16,6 +16,16 @@ LAT_OVERLAP = 2.3        # |lateral offset| below which a vehicle blocks another
 LOOK_AHEAD = 90.0        # leaders further than this along the path are ignored [m]
 
 
+def clip(x: float, lo: float, hi: float) -> float:
+    """``float(np.clip(x, lo, hi))`` for one number, without numpy's call overhead (the same
+    result, signed zeros and NaN included; ``tests/test_sim.py`` checks the edge cases)."""
+    x = float(x)
+    if x != x:
+        return x
+    x = float(lo) if x < lo else x
+    return float(hi) if x > hi else x
+
+
 def idm_accel(v, v0, gap, v_lead, a_max=2.0, b=3.0, T=1.3, s0=2.5, delta=4.0):
     """Intelligent Driver Model acceleration (Treiber et al. 2000). ``gap`` may be inf."""
     v0 = np.maximum(v0, 0.1)
@@ -74,8 +84,8 @@ class Actor(Vehicle):
         self.s = float(self.path.project_window(self.position[None], self.s - 5.0, self.s + 15.0)[0][0])
 
     def curve_speed(self, horizon: float) -> float:
-        i0 = np.searchsorted(self.path.s, self.s)
-        i1 = np.searchsorted(self.path.s, self.s + horizon)
+        i0 = self.path.s.searchsorted(self.s)
+        i1 = self.path.s.searchsorted(self.s + horizon)
         seg = self._vcurve[i0:max(i1, i0 + 1)]
         return float(seg.min()) if len(seg) else 40.0
 
@@ -118,7 +128,8 @@ class TrafficManager:
             v0 = min(a.v0, a.curve_speed(max(15.0, 2.5 * v)))
             gaps, vleads, uids = [np.inf], [0.0], [None]
             # --- leaders: anything in my corridor ahead
-            near = np.where(np.linalg.norm(pos - a.position, axis=1) < LOOK_AHEAD)[0]
+            dp = pos - a.position                  # np.linalg.norm(dp, axis=1), without its wrapper
+            near = np.flatnonzero(np.sqrt(np.add.reduce(dp * dp, axis=1)) < LOOK_AHEAD)
             near = [j for j in near if everyone[j] is not a]
             if near:
                 # centre and both ends of each vehicle: a car crossing at an angle blocks the
@@ -140,7 +151,7 @@ class TrafficManager:
                     gap = (s_hit - a.s) - a.LENGTH / 2 - (o.LENGTH / 2 if abs(lat_all[k]) < w_c and s_hit == s_all[k] else 0.5)
                     if gap > LOOK_AHEAD:
                         continue
-                    vl = spd[j] * np.cos(hdg[j] - a.path.heading_at(np.array([s_hit]))[0])
+                    vl = spd[j] * np.cos(hdg[j] - a.path.heading_at_scalar(s_hit))
                     gaps.append(gap)
                     vleads.append(max(vl, 0.0))
                     uids.append(getattr(o, "uid", -1))
@@ -185,7 +196,7 @@ class TrafficManager:
             acc = idm_accel(v, v0, gaps, vleads, f["a_max"], f["b"], f["T"])
             k = int(np.argmin(acc))
             a.leader_uid, a.leader_gap = uids[k], gaps[k]
-            a.action = {"acceleration": float(np.clip(acc[k], -9.0, f["a_max"])), "steering": self._steer(a)}
+            a.action = {"acceleration": clip(acc[k], -9.0, f["a_max"]), "steering": self._steer(a)}
 
     def _stop_done(self, a) -> bool:
         for s_stop, sl in self.stops_by_path.get(a.path_name, []):
@@ -311,9 +322,8 @@ class TrafficManager:
     def _steer(a: Actor) -> float:
         """Pure pursuit on the actor's path."""
         ld = max(6.0, 0.9 * a.speed)
-        tgt, _ = a.path.at(np.array([a.s + ld]))
-        d = tgt[0] - a.position
+        d = a.path.point_at(a.s + ld) - a.position
         alpha = np.arctan2(d[1], d[0]) - a.heading
         alpha = (alpha + np.pi) % (2 * np.pi) - np.pi
         delta = np.arctan2(2.0 * a.LENGTH * np.sin(alpha), ld)
-        return float(np.clip(delta, -0.7, 0.7))
+        return clip(delta, -0.7, 0.7)
