@@ -282,7 +282,11 @@ def render_aux(agents: np.ndarray, grid: GridConfig) -> tuple[np.ndarray, np.nda
 class CachedFrames:
     """Training frames from a label cache (memory-mapped). Items are dicts of numpy arrays."""
 
-    def __init__(self, folder: str, indices=None):
+    def __init__(self, folder: str, indices=None, aux: bool = True):
+        """``aux=False`` leaves out the stage-1 targets (rendered heatmaps and boxes, semantics,
+        ranges): stage 2 without its aux losses never reads them, and building them was about
+        two fifths of its data time."""
+        self.aux = aux
         with open(os.path.join(folder, "index.json")) as f:
             self.meta = json.load(f)
         self.a = {k: np.load(os.path.join(folder, f"{k}.npy"), mmap_mode="r") for k in CACHE_FIELDS}
@@ -297,15 +301,17 @@ class CachedFrames:
         i = int(self.idx[k])
         w = self.grid.shape[1]
         bev = np.unpackbits(self.a["bev"][i], axis=-1, count=w).astype(np.float32)
-        heat, reg = render_aux(np.asarray(self.a["agents"][i]), self.grid)
-        return {
+        item = {
             "bev": bev, "ego": np.asarray(self.a["ego"][i]), "waypoints": np.asarray(self.a["waypoints"][i]),
             "waypoints_valid": np.asarray(self.a["waypoints_valid"][i]),
             "target_speed": np.float32(self.a["target_speed"][i]),
             "static": np.asarray(self.a["static"][i]).astype(np.int64),
-            "aux": {"heatmap": heat, "boxes": reg, "semantic": np.asarray(self.a["semantic"][i]).astype(np.int64),
-                    "range": np.asarray(self.a["range"][i]).astype(np.float32)},
             "risk_points": np.asarray(self.a["risk_points"][i]), "risk_pairs": np.asarray(self.a["risk_pairs"][i]).astype(np.int64),
             "risk_labels": np.asarray(self.a["risk_labels"][i]).astype(np.int64),
             "risk_scalar": np.asarray(self.a["risk_scalar"][i]), "agents": np.asarray(self.a["agents"][i]),
         }
+        if self.aux:
+            heat, reg = render_aux(item["agents"], self.grid)
+            item["aux"] = {"heatmap": heat, "boxes": reg, "semantic": np.asarray(self.a["semantic"][i]).astype(np.int64),
+                           "range": np.asarray(self.a["range"][i]).astype(np.float32)}
+        return item

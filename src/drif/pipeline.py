@@ -159,7 +159,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
         elif init == "stage1":
             init = s1_final
         _log(f"stage 2: training (init_from={'resume' if init == 'resume' else os.path.basename(str(init))})")
-        train_stage(2, model, train_data, val_data, frames.grid, mc["heads"],
+        aux2 = bool(cfg.train.stage2_aux)                # without its aux losses stage 2 skips the aux targets
+        train_stage(2, model, CachedFrames(lab_dir, tr_idx, aux=aux2), CachedFrames(lab_dir, va_idx, aux=aux2), frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
                     bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress,
                     augment=OmegaConf.to_container(cfg.train.augment, resolve=True) if cfg.train.augment is not None else None)
