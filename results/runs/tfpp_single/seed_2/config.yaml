@@ -1,6 +1,6 @@
 name: tfpp_single
 seed: 2
-force: false
+force: true
 progress: false
 paths:
   results: results
