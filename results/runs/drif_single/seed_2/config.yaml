@@ -1,6 +1,6 @@
 name: drif_single
 seed: 2
-force: false
+force: true
 progress: false
 paths:
   results: results
