@@ -95,3 +95,15 @@ def test_frames_have_inputs_and_targets(tiny):
     r = x["risk"]
     assert r["pairs"].shape == (1000, 2) and r["points"].shape == (300, 2)
     assert np.array_equal(ds[len(ds) // 2]["bev"], x["bev"])          # deterministic
+
+
+def test_cached_frames_without_aux_are_the_same_frames_minus_the_aux_targets(tiny, tmp_path):
+    from drif.dataset import CachedFrames, build_label_cache
+    root, cfg, _ = tiny
+    lab = build_label_cache(os.path.join(root, dataset_id(cfg)), FrameConfig(grid=GridConfig(res=2.0)),
+                            str(tmp_path), workers=1, progress=False)
+    full, lean = CachedFrames(lab, [0, 3]), CachedFrames(lab, [0, 3], aux=False)
+    for k in range(2):
+        a, b = full[k], lean[k]
+        assert "aux" in a and "aux" not in b and set(a) - set(b) == {"aux"}
+        assert all(np.array_equal(a[f], b[f]) for f in b)

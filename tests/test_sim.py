@@ -11,6 +11,7 @@ from drif.evaluate import evaluate, run_route
 from drif.scoring import ABILITIES, score_route
 from drif.sim import layouts as L
 from drif.sim.env import DrifEnv
+from drif.sim.geometry import box_corners
 from drif.sim.routes import make_route, make_suite, smoke_suite
 from drif.sim.scenarios import SCENARIOS
 
@@ -237,3 +238,89 @@ def test_cone_collisions_have_ids_that_do_not_depend_on_the_process():
         assert 0 <= k < len(env.road.objects)
         o = env.road.objects[k]
         assert np.hypot(o.position[0] - e["x"], o.position[1] - e["y"]) < 6
+
+
+# ------------------------------------------------------------------ exact speed-ups
+def _reference_project(path, xy, g0=0, g1=None):
+    """The nearest-segment search as the committed runs computed it: (M, S, 2) arrays and
+    np.einsum on the window's sub-arrays."""
+    g1 = len(path.seg_len) if g1 is None else g1
+    s_w, seg_len, d = path.s[g0:g1 + 1], path.seg_len[g0:g1], path._dir[g0:g1]
+    p = np.atleast_2d(np.asarray(xy, float))
+    rel = p[:, None, :] - path.xy[g0:g1][None]
+    t = np.einsum("msk,sk->ms", rel, d)
+    perp = rel - np.clip(t, 0.0, seg_len[None, :])[..., None] * d[None]
+    j = np.argmin(np.einsum("msk,msk->ms", perp, perp), axis=1)
+    m = np.arange(len(p))
+    tj = t[m, j]
+    tj = np.where((j > 0) & (tj < 0), 0.0, tj)
+    tj = np.where((j < len(seg_len) - 1) & (tj > seg_len[j]), seg_len[j], tj)
+    r = rel[m, j]
+    return s_w[j] + tj, -r[:, 0] * d[j, 1] + r[:, 1] * d[j, 0]
+
+
+def test_projection_equals_the_einsum_search_bit_for_bit():
+    from drif.sim.geometry import Path
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        u = np.linspace(0, 1, int(rng.integers(5, 300)))
+        if trial % 3 == 0:
+            pts = np.stack([u * rng.uniform(50, 400), rng.uniform(-40, 40) * np.sin(u * rng.uniform(0, 8))], 1)
+        elif trial % 3 == 1:
+            a = u * rng.uniform(3, 7)
+            pts = np.stack([30 * np.cos(a), 30 * np.sin(a)], 1)
+        else:                                               # sharp corners
+            pts = np.cumsum(rng.normal(size=(len(u) // 10 + 2, 2)) * 20, 0)
+        path = Path(pts + rng.uniform(-2000, 2000, 2))
+        n_seg = len(path.seg_len)
+        m = int(rng.choice([1, 2, 33]))
+        q = path.xy[rng.integers(0, len(path.xy), m)] + rng.normal(size=(m, 2)) * rng.choice([0.0, 5, 200])
+        g0 = int(rng.integers(0, max(1, n_seg - 2)))
+        g1 = int(rng.integers(g0 + 1, n_seg + 1))
+        for lo, hi in ((0, n_seg), (g0, g1)):
+            s_ref, lat_ref = _reference_project(path, q, lo, hi)
+            s_new, lat_new = path._project(np.atleast_2d(q), lo, hi)
+            assert np.array_equal(s_ref, s_new) and np.array_equal(lat_ref, lat_new), \
+                f"trial {trial}: the projection differs from the einsum search (np.einsum rounds differently on this CPU?)"
+    s0, l0 = _reference_project(path, q)
+    assert all(np.array_equal(x, y) for x, y in zip(path.project(q), (s0, l0)))
+
+
+def test_scalar_lookups_and_clip_equal_the_array_versions():
+    from drif.sim.geometry import Path
+    from drif.sim.traffic import clip
+    path = Path(np.cumsum(np.random.default_rng(0).normal(size=(40, 2)) * 10, 0) + 1000)
+    for s in list(np.random.default_rng(1).uniform(-20, path.length + 20, 500)) + [0.0, path.length, float(path.s[5])]:
+        xy, h = path.at(np.array([s]))
+        assert np.array_equal(path.point_at(s), xy[0]) and path.heading_at_scalar(s) == h[0]
+    for x in (-0.0, 0.0, 1e-300, -9.5, 0.7, 0.71, float("inf"), -float("inf")):
+        for lo, hi in ((-9.0, 2.0), (0.0, 1.0), (-0.0, 0.0)):
+            a, b = float(np.clip(x, lo, hi)), clip(x, lo, hi)
+            assert a == b and np.signbit(a) == np.signbit(b), (x, lo, hi)
+    assert np.isnan(clip(float("nan"), 0.0, 1.0))
+
+
+def test_road_step_with_pre_checks_equals_highway_env_road_step(monkeypatch):
+    """DrifRoad skips the pairs highway-env's spherical pre-check rejects; a route driven with
+    highway-env's own Road.step must give the same log, collisions included."""
+    from highway_env.road.road import Road
+    from drif.sim import env as E
+    route = route_of("HardBrake")
+    fast = run_route(route, SanityCruise)
+    monkeypatch.setattr(E.DrifRoad, "step", Road.step)
+    monkeypatch.setattr(E, "PRECHECK_SLACK_M", 1e9)          # the monitor's pre-checks keep every pair
+    slow = run_route(route, SanityCruise)
+    assert any(e["type"] == "collision" for e in fast["events"])
+    assert _strip(fast) == _strip(slow)
+
+
+def test_ray_cast_ignores_boxes_beyond_range_exactly():
+    from drif.sensor import cast_rays
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        n = int(rng.integers(1, 25))
+        xy = rng.uniform(-120, 120, (n, 2))
+        boxes = box_corners(xy, rng.uniform(-3, 3, n), rng.uniform(3, 12, n), rng.uniform(1.5, 3, n))
+        got = cast_rays((1.0, -2.0), boxes, 360, 70.0, 0.3)
+        far = cast_rays((1.0, -2.0), boxes, 360, 1e6, 0.3)            # nothing left out
+        assert np.array_equal(got, np.minimum(far, 70.0))

@@ -377,6 +377,9 @@ def wall_times(runs: dict) -> str:
 #: runs keep the aux losses); the rule-based rows evaluate once for all three seeds.
 SWEEP_COUNTS = {"collect": 1, "label": 4, "stage1": 6, "stage2": 21, "stage2 (aux kept)": 9, "eval": 30}
 RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")
+#: A shared stage (collect, label, stage 1) that took less than this [s] was reused, not built: an
+#: artifact only reused by the committed runs (its builder was rerun since) has no build time.
+REUSED_BELOW_S = 5.0
 AUX_KEPT = ("tfpp", "tfpp_single", "stage2_aux")
 
 
@@ -384,7 +387,8 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
     """The wall time the whole default-scale sweep would take, from the medians of the stages the
     committed runs of the paper's variants measured. A shared artifact (dataset, label cache,
     stage-1 checkpoint) counts once, at the longest time any run using it spent on it (the run
-    that built it; the others only read it)."""
+    that built it; the others only read it). An artifact that every committed run only reused
+    (its builder was rerun later, reusing it) is not a measurement."""
     art_of = {"collect": "dataset", "label": "labels", "stage1": "stage1"}
     built: dict = {stage: {} for stage in art_of}   # stage -> artifact id -> the time it took to build
     stage2 = {"stage2": [], "stage2 (aux kept)": []}
@@ -404,7 +408,7 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
             if name in RULE_ROWS:
                 continue
             for stage, key in art_of.items():
-                if stage in w and key in art:
+                if stage in w and key in art and float(w[stage]) >= REUSED_BELOW_S:   # a reuse is no build time
                     built[stage][art[key]] = max(built[stage].get(art[key], 0.0), float(w[stage]))
             if "stage2" in w:
                 stage2["stage2 (aux kept)" if name in AUX_KEPT else "stage2"].append(float(w["stage2"]))
