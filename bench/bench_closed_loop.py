@@ -21,14 +21,19 @@ import torch
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 
-PARTS = {  # (file suffix, function) -> label
-    ("sim/traffic.py", "decide"): "background traffic decisions (TrafficManager.decide)",
-    ("highway_env/road/road.py", "step"): "highway-env kinematics and collisions (Road.step)",
-    ("drif/sensor.py", "__call__"): "LiDAR-like sensor and BEV raster (OnlineSensor)",
-    ("drif/model.py", "forward"): "model forward (planning head only)",
-    ("sim/env.py", "_monitor"): "infraction monitor (DrifEnv._monitor)",
-    ("drif/control.py", "__call__"): "PID controller",
-}
+def parts() -> dict:
+    """The entry point of each part -> its label (functions, so the profile is read by code object)."""
+    from drif.control import Controller
+    from drif.model import DRiFModel
+    from drif.sensor import OnlineSensor
+    from drif.sim.env import DrifEnv, DrifRoad
+    from drif.sim.traffic import TrafficManager
+    return {TrafficManager.decide: "background traffic decisions (TrafficManager.decide)",
+            DrifRoad.step: "highway-env kinematics and collisions (DrifRoad.step)",
+            OnlineSensor.__call__: "LiDAR-like sensor and BEV raster (OnlineSensor)",
+            DRiFModel.forward: "model forward (planning head only)",
+            DrifEnv._monitor: "infraction monitor (DrifEnv._monitor)",
+            Controller.__call__: "PID controller"}
 
 
 def main():
@@ -65,10 +70,9 @@ def main():
     total = sum(v[2] for v in st.values())                  # total internal time
     print(f"{len(routes)} routes, {ticks} ticks, {1e3 * wall / ticks:.1f} ms per tick (under cProfile)")
     covered = 0.0
-    for (suffix, fn), label in PARTS.items():
-        # the outermost entry of that name in that file (nested ones, e.g. Encoder.forward, are inside it)
-        cum = max([v[3] for (file, _, name), v in st.items() if name == fn and file.replace(os.sep, "/").endswith(suffix)],
-                  default=0.0)
+    for fn, label in parts().items():
+        c = fn.__code__
+        cum = st.get((c.co_filename, c.co_firstlineno, c.co_name), (0, 0, 0, 0.0))[3]
         covered += cum
         print(f"  {100 * cum / total:5.1f} %  {label}")
     print(f"  {100 * (total - covered) / total:5.1f} %  the rest (route set-up, observation assembly, logging)")
