@@ -105,3 +105,5 @@ def test_evaluations_are_content_addressed_and_a_changed_config_is_not_skipped(t
     assert f.returncode == 0 and "reused" in f.stdout
     c = _rule(tmp_path, "seed=0", "bench.scenarios=[HardBrake,CutIn]")   # same folder, other config
     assert c.returncode == 2 and "another config" in c.stderr and "force=true" in c.stderr
+    bad = _rule(tmp_path, "seed=0", "force=true", f"bench.suite_file={tmp_path}/none.json")   # a rerun that fails
+    assert bad.returncode == 2 and not (tmp_path / "results/runs/sanity_stop/seed_0/run.json").exists()

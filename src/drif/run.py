@@ -205,6 +205,8 @@ def run(cfg: DictConfig) -> dict:
         return summary["metrics"]
     sha = git_sha()                          # read now: the code this run starts with, not what it ends beside
     os.makedirs(out, exist_ok=True)
+    if os.path.exists(summary_path):         # force=true: the old summary goes until the new one is written,
+        os.remove(summary_path)              # so a rerun that crashes is not mistaken for a finished run
     _atomic_text(os.path.join(out, "config.yaml"), OmegaConf.to_yaml(cfg, resolve=True))
     wall = {}
     train_info = None
