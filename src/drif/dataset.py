@@ -284,8 +284,9 @@ class CachedFrames:
 
     def __init__(self, folder: str, indices=None, aux: bool = True):
         """``aux=False`` leaves out the stage-1 targets (rendered heatmaps and boxes, semantics,
-        ranges): stage 2 without its aux losses never reads them, and building them was about
-        two fifths of its data time."""
+        ranges): stage 2 without its aux losses never reads them. Building them is about two
+        fifths of the loading time per frame, but that made no measurable part of stage 2's
+        wall time (README, Speed): training is the model's compute."""
         self.aux = aux
         with open(os.path.join(folder, "index.json")) as f:
             self.meta = json.load(f)
