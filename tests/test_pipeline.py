@@ -30,6 +30,9 @@ def test_smoke_sweep_runs_end_to_end_and_resumes(tmp_path):
     a = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())["provenance"]["artifacts"]
     b = json.loads((tmp_path / "results/runs/wo_risk/seed_0/run.json").read_text())["provenance"]["artifacts"]
     assert a["stage1"] == b["stage1"] and a["dataset"] == b["dataset"]
+    reused = sorted(json.loads((tmp_path / f"results/runs/{n}/seed_0/run.json").read_text())["provenance"]["reused_stages"]
+                    for n in ("drif", "wo_risk"))
+    assert reused[0] == [] and {"collect", "label", "stage1"} <= set(reused[1])       # the builder, the reuser
     second = _run(tmp_path)
     assert second.returncode == 0 and second.stdout.count("skipping") == 2
 

@@ -108,11 +108,14 @@ def test_sweep_projection_counts_shared_artifacts_once_and_names_what_is_missing
                        1: run({"eval": 1}, {}, {"key": "x", "reused": True, "built_in_s": 200})},
             "drif_aug": {0: run({"stage2": 9999, "eval": 9999}, a0, {"key": "e3"})},   # not a paper row
             "r3": {0: run({"collect": 0, "label": 0.4, "stage1": 0.0, "stage2": 22, "eval": 40},
-                          dict(a0, labels="l3", stage1="s9"), {"key": "e4"})}}   # its builds were reused: no build times
-    md = sweep_projection(runs, {"drif", "tfpp", "expert", "r3"})
-    # collect 100 + label 10 x 4 + stage1 median(50, 60) x 6 + stage2 median(20, 22, 22) x 21 + aux 30 x 9
-    # + eval median(30, 50, 40, 40) x 30 + expert once (200)
-    total = 100 + 40 + 55 * 6 + 22 * 21 + 30 * 9 + 40 * 30 + 200
+                          dict(a0, labels="l3", stage1="s9"), {"key": "e4"})},   # its builds were reused: no build times
+            "r1_r2": {0: run({"collect": 0, "label": 9, "stage1": 70, "stage2": 22, "eval": 40},
+                             dict(a0, labels="l4", stage1="s8"), {"key": "e5"})}}
+    runs["r1_r2"][0]["provenance"]["reused_stages"] = ["collect", "stage1"]   # recorded: stage 1 waited on a lock
+    md = sweep_projection(runs, {"drif", "tfpp", "expert", "r3", "r1_r2"})
+    # collect 100 + label median(10, 9) x 4 + stage1 median(50, 60) x 6 + stage2 median(20, 22, 22, 22) x 21
+    # + aux 30 x 9 + eval median(30, 50, 40, 40, 40) x 30 + expert once (200)
+    total = 100 + 38 + 55 * 6 + 22 * 21 + 30 * 9 + 40 * 30 + 200
     assert f"Projected: {total} s" in md
     assert "left out: rule row sanity_stop, rule row sanity_cruise" in md
 

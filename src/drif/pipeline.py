@@ -114,6 +114,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
                         lambda: collect(ccfg, os.path.dirname(ds_root), progress))
     _log(f"dataset {did}: {'reused' if reused else 'collected'}")
     times["collect"] = round(time.time() - t, 1)
+    reused_stages = ["collect"] if reused else []
     # ---- labels
     t = time.time()
     fcfg, lab_dir = art["frame"], art["labels"]
@@ -123,6 +124,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
                         lambda: build_label_cache(ds_root, fcfg, lab_root, int(cfg.data.workers), progress))
     _log(f"labels {os.path.basename(lab_dir)}: {'reused' if reused else 'built'}")
     times["label"] = round(time.time() - t, 1)
+    reused_stages += ["label"] if reused else []
     frames = CachedFrames(lab_dir)
     tr_idx, va_idx = split(frames.meta["routes"], float(cfg.data.val_fraction))
     train_data, val_data = CachedFrames(lab_dir, tr_idx), CachedFrames(lab_dir, va_idx)
@@ -141,6 +143,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
                     False, int(cfg.seed), cfg.train.device, progress)
     if build_once(s1, s1_final, train1):
         _log(f"stage 1 {os.path.basename(s1)}: reused")
+        reused_stages.append("stage1")
     times["stage1"] = round(time.time() - t, 1)
     # ---- stage 2 (this run)
     t = time.time()
@@ -152,6 +155,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
                                   "train": _train_key(cfg)})
     if os.path.exists(s2_final) and _same_digest(s2, meta):
         _log("stage 2: reused")
+        reused_stages.append("stage2")
     else:
         init = str(cfg.train.init_from)
         if os.path.exists(os.path.join(s2, "last.pt")) and init != "scratch":
@@ -166,6 +170,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
                     augment=OmegaConf.to_container(cfg.train.augment, resolve=True) if cfg.train.augment is not None else None)
     times["stage2"] = round(time.time() - t, 1)
     return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
+            "reused_stages": reused_stages,
             "wall_time_s": times, "val": _val_metrics(s2_final)}
 
 

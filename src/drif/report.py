@@ -377,8 +377,9 @@ def wall_times(runs: dict) -> str:
 #: runs keep the aux losses); the rule-based rows evaluate once for all three seeds.
 SWEEP_COUNTS = {"collect": 1, "label": 4, "stage1": 6, "stage2": 21, "stage2 (aux kept)": 9, "eval": 30}
 RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")
-#: A shared stage (collect, label, stage 1) that took less than this [s] was reused, not built: an
-#: artifact only reused by the committed runs (its builder was rerun since) has no build time.
+#: For runs without ``provenance.reused_stages``: a shared stage (collect, label, stage 1) that took
+#: less than this [s] was reused, not built. An artifact that the committed runs only reused (its
+#: builder was rerun since) has no build time.
 REUSED_BELOW_S = 5.0
 AUX_KEPT = ("tfpp", "tfpp_single", "stage2_aux")
 
@@ -407,8 +408,10 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
                 into[ekey] = max(into.get(ekey, 0.0), float(t_eval))
             if name in RULE_ROWS:
                 continue
+            reused = prov.get("reused_stages")       # recorded by newer runs; older ones: judged by time
             for stage, key in art_of.items():
-                if stage in w and key in art and float(w[stage]) >= REUSED_BELOW_S:   # a reuse is no build time
+                was_reused = stage in reused if reused is not None else float(w.get(stage, 0.0)) < REUSED_BELOW_S
+                if stage in w and key in art and not was_reused:                    # a reuse is no build time
                     built[stage][art[key]] = max(built[stage].get(art[key], 0.0), float(w[stage]))
             if "stage2" in w:
                 stage2["stage2 (aux kept)" if name in AUX_KEPT else "stage2"].append(float(w["stage2"]))

@@ -251,6 +251,7 @@ def run(cfg: DictConfig) -> dict:
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
                               "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
+                              "reused_stages": None if train_info is None else train_info.get("reused_stages", []),
                               "artifacts": dict({"eval": edir}, **({} if train_info is None else
                                                 {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2", "ckpt")
                                                  if k in train_info})),

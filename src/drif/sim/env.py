@@ -77,11 +77,11 @@ class DrifRoad(Road):
         xy = np.array([v.position for v in vs], float).reshape(-1, 2)
         half = np.array([v.diagonal for v in vs], float) / 2
         reach = half + np.array([v.speed for v in vs], float) * dt + PRECHECK_SLACK_M
-        near = _pair_distances(xy, xy) <= reach[:, None] + half[None, :]
+        near = ~(_pair_distances(xy, xy) > reach[:, None] + half[None, :])     # NaN distances stay, as there
         if objs:
             oxy = np.array([o.position for o in objs], float).reshape(-1, 2)
             ohalf = np.array([o.diagonal for o in objs], float) / 2
-            near_obj = _pair_distances(xy, oxy) <= reach[:, None] + ohalf[None, :]
+            near_obj = ~(_pair_distances(xy, oxy) > reach[:, None] + ohalf[None, :])
         for i, vehicle in enumerate(vs):
             for j in np.flatnonzero(near[i, i + 1:]):
                 vehicle.handle_collisions(vs[i + 1 + j], dt)
@@ -254,7 +254,7 @@ class DrifEnv(AbstractEnv):
         # the same test as `np.linalg.norm(o.position - ego.position) > 12`, vectorised with slack
         # first: only the objects it keeps are checked exactly
         oxy = np.array([o.position for o in others], float).reshape(-1, 2)
-        close = np.flatnonzero(_pair_distances(np.asarray(ego.position, float)[None], oxy)[0] <= 12 + PRECHECK_SLACK_M)
+        close = np.flatnonzero(~(_pair_distances(np.asarray(ego.position, float)[None], oxy)[0] > 12 + PRECHECK_SLACK_M))
         for k in close:
             o = others[k]
             if o is ego or np.linalg.norm(o.position - ego.position) > 12:

@@ -17,8 +17,9 @@ LOOK_AHEAD = 90.0        # leaders further than this along the path are ignored 
 
 
 def clip(x: float, lo: float, hi: float) -> float:
-    """``float(np.clip(x, lo, hi))`` for one number, without numpy's call overhead (the same
-    result, signed zeros and NaN included; ``tests/test_sim.py`` checks the edge cases)."""
+    """``float(np.clip(x, lo, hi))`` for one number and finite bounds, without numpy's call
+    overhead (the same result, signed zeros and a NaN ``x`` included; ``tests/test_sim.py``
+    checks the edge cases)."""
     x = float(x)
     if x != x:
         return x
