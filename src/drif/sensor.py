@@ -10,6 +10,7 @@ the left edge (y = y_min). Default extent 64 m ahead, 16 m behind, +-24 m, 0.5 m
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,24 @@ import numpy as np
 from drif.sim.geometry import box_corners
 
 
-_GRID_CACHE: dict = {}      # per-grid constants: cell centres, their distances and ray indices
+@functools.lru_cache(maxsize=None)
+def _cell_centers(x_min: float, x_max: float, y_min: float, y_max: float, res: float) -> np.ndarray:
+    h, w = GridConfig(x_min, x_max, y_min, y_max, res).shape
+    xs = x_max - (np.arange(h) + 0.5) * res
+    ys = y_min + (np.arange(w) + 0.5) * res
+    cc = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1)
+    cc.flags.writeable = False                   # shared by every caller: read-only
+    return cc
+
+
+@functools.lru_cache(maxsize=None)
+def _cell_polar(x_min: float, x_max: float, y_min: float, y_max: float, res: float, n_rays: int):
+    cc = _cell_centers(x_min, x_max, y_min, y_max, res)
+    dist = np.hypot(cc[..., 0], cc[..., 1])
+    ang = np.arctan2(cc[..., 1], cc[..., 0]) % (2 * np.pi)
+    k = np.round(ang / (2 * np.pi) * n_rays).astype(np.int64) % n_rays
+    dist.flags.writeable = k.flags.writeable = False
+    return dist, k
 
 
 @dataclass
@@ -34,29 +52,12 @@ class GridConfig:
 
     def cell_centers(self) -> np.ndarray:
         """(H, W, 2) ego-frame coordinates of the cell centres (computed once per grid; read-only)."""
-        key = (self.x_min, self.x_max, self.y_min, self.y_max, self.res)
-        cc = _GRID_CACHE.get(key)
-        if cc is None:
-            h, w = self.shape
-            xs = self.x_max - (np.arange(h) + 0.5) * self.res
-            ys = self.y_min + (np.arange(w) + 0.5) * self.res
-            cc = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1)
-            cc.flags.writeable = False
-            _GRID_CACHE[key] = cc
-        return cc
+        return _cell_centers(self.x_min, self.x_max, self.y_min, self.y_max, self.res)
 
     def cell_polar(self, n_rays: int) -> tuple[np.ndarray, np.ndarray]:
-        """(H, W) distance of each cell centre from the ego, and the index of the ray through it."""
-        key = (self.x_min, self.x_max, self.y_min, self.y_max, self.res, n_rays)
-        out = _GRID_CACHE.get(key)
-        if out is None:
-            cc = self.cell_centers()
-            dist = np.hypot(cc[..., 0], cc[..., 1])
-            ang = np.arctan2(cc[..., 1], cc[..., 0]) % (2 * np.pi)
-            k = np.round(ang / (2 * np.pi) * n_rays).astype(np.int64) % n_rays
-            dist.flags.writeable = k.flags.writeable = False
-            out = _GRID_CACHE[key] = (dist, k)
-        return out
+        """(H, W) distance of each cell centre from the ego, and the index of the ray through it
+        (computed once per grid and ray count; read-only)."""
+        return _cell_polar(self.x_min, self.x_max, self.y_min, self.y_max, self.res, n_rays)
 
     def index(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row, column and in-grid mask of ego-frame points (M, 2)."""

@@ -34,6 +34,9 @@ class Path:
         self.width = float(width)
         self.name = name
         self._dir = d / self.seg_len[:, None]
+        # segment starts and directions as contiguous x / y arrays, for the nearest-segment search
+        self._ax, self._ay = np.ascontiguousarray(self.xy[:-1, 0]), np.ascontiguousarray(self.xy[:-1, 1])
+        self._dx, self._dy = np.ascontiguousarray(self._dir[:, 0]), np.ascontiguousarray(self._dir[:, 1])
 
     # ----------------------------------------------------------------- queries
     def at(self, s) -> tuple[np.ndarray, np.ndarray]:
@@ -45,9 +48,13 @@ class Path:
         xy = self.xy[i] + self._dir[i] * ds[..., None]
         return xy, self.seg_heading[i]
 
+    def _segment(self, s: float) -> int:
+        """The segment :meth:`at` uses for one arc length ``s``."""
+        return min(max(int(self.s.searchsorted(s, side="right")) - 1, 0), len(self.seg_len) - 1)
+
     def point_at(self, s: float) -> np.ndarray:
         """``at(np.array([s]))[0][0]`` for one arc length: the (2,) position, without the array round trip."""
-        i = min(max(int(self.s.searchsorted(s, side="right")) - 1, 0), len(self.seg_len) - 1)
+        i = self._segment(s)
         return self.xy[i] + self._dir[i] * (float(s) - self.s[i])
 
     def pose(self, s, lat=0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -78,8 +85,8 @@ class Path:
 
         x and y are kept apart (contiguous (M, S) arrays): the same elementwise arithmetic as
         ``np.einsum`` over (M, S, 2) arrays on this project's machines, in fewer passes."""
-        ax, ay, dx, dy, ln = self._soa
-        ax, ay, dx, dy, ln = ax[g0:g1], ay[g0:g1], dx[g0:g1], dy[g0:g1], ln[g0:g1]
+        ax, ay, dx, dy = self._ax[g0:g1], self._ay[g0:g1], self._dx[g0:g1], self._dy[g0:g1]
+        ln = self.seg_len[g0:g1]
         if len(p) == 1:                      # the common case, with fewer numpy calls
             rx, ry = p[0, 0] - ax, p[0, 1] - ay
             t = rx * dx + ry * dy
@@ -110,22 +117,12 @@ class Path:
         lat = -rx[m, k] * self._dir[j, 1] + ry[m, k] * self._dir[j, 0]
         return s, lat
 
-    @property
-    def _soa(self) -> tuple:
-        """Segment starts, directions and lengths as separate contiguous arrays (made once)."""
-        soa = getattr(self, "_soa_cache", None)
-        if soa is None:
-            soa = self._soa_cache = tuple(np.ascontiguousarray(v) for v in (
-                self.xy[:-1, 0], self.xy[:-1, 1], self._dir[:, 0], self._dir[:, 1], self.seg_len))
-        return soa
-
     def heading_at(self, s) -> np.ndarray:
         return self.at(s)[1]
 
     def heading_at_scalar(self, s: float) -> float:
         """``heading_at(np.array([s]))[0]`` for one arc length, without the array round trip."""
-        i = int(self.s.searchsorted(s, side="right")) - 1
-        return self.seg_heading[min(max(i, 0), len(self.seg_len) - 1)]
+        return self.seg_heading[self._segment(s)]
 
     def sub(self, s0: float, s1: float, name: str | None = None) -> "Path":
         s0, s1 = max(0.0, s0), min(self.length, s1)
