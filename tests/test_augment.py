@@ -85,12 +85,14 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
 
     from drif.pipeline import _train_key
     from drif.run import RUN_CONTROL, config_hash
-    cfg = _compose("+ablation=drif", "blind=none")
+    cfg = _compose("+ablation=drif", "blind=none", "scale.dense_stride=1")
     c = OmegaConf.to_container(cfg, resolve=True)
     c["train"].pop("augment")
     c["agent"].pop("checkpoint")
     c["agent"].pop("creep")
     c["model"].pop("blind")
+    c["model"].pop("dense_stride")
+    c["scale"].pop("dense_stride")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
@@ -98,9 +100,10 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     assert config_hash(cfg) == hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
     assert "augment" not in _train_key(cfg)
     # the archived paper-recipe drif seed-1 run (results/paper_recipe/runs/drif/seed_1/run.json) was
-    # made before the block existed
-    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none"), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
-    on = _compose("+ablation=drif", "blind=none", "+augment=shift_rotate")
+    # made before the block existed (and before the dense heads' stride)
+    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", "scale.dense_stride=1"),
+                       drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
+    on = _compose("+ablation=drif", "blind=none", "+augment=shift_rotate", "scale.dense_stride=1")
     assert config_hash(on) != config_hash(cfg) and _train_key(on)["augment"]["p"] == 0.5
 
 

@@ -54,15 +54,18 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     from drif.run import RUN_CONTROL, config_hash
     off, on = _compose("+ablation=drif", "seed=1", "blind=none"), _compose("+ablation=drif", "seed=1")
     assert off.model.blind is None and list(on.model.blind) == ["speed", "accel", "yaw_rate"]   # blind is the default
-    # the archived paper-recipe drif seed-1 run, and the drif_blind seed-0 run the default's drif rows come from
-    assert config_hash(off, drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
-    assert config_hash(_compose("name=drif_blind"), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
+    # the archived paper-recipe drif seed-1 run, and the drif_blind seed-0 run the first default
+    # recipe's drif rows come from (both before the dense heads' stride: scale.dense_stride=1)
+    full = "scale.dense_stride=1"
+    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", full), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
+    assert config_hash(_compose("name=drif_blind", full), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
+    assert config_hash(_compose("name=drif_blind")) != config_hash(_compose("name=drif_blind", full))
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]
     assert "blind" not in _model_key(off) and _model_key(on)["blind"] == ["speed", "accel", "yaw_rate"]
     # the paper-recipe stage-1 checkpoint of drif seed 0 keeps its address
     from drif.train import config_digest
-    assert config_digest(stage1_key(_compose("+ablation=drif", "blind=none"), "0e292ec9a8af")) == "01d2c10e9585"
+    assert config_digest(stage1_key(_compose("+ablation=drif", "blind=none", full), "0e292ec9a8af")) == "01d2c10e9585"
     model, mc = build_model(on, in_ch=7)
     assert model.blind == ["accel", "speed", "yaw_rate"]
     assert _meta(on, 7, mc, {})["blind"] == ["accel", "speed", "yaw_rate"] and "blind" not in _meta(off, 7, build_model(off, 7)[1], {})
@@ -78,6 +81,7 @@ def test_the_closed_loop_agent_is_blind_when_its_checkpoint_was(tmp_path):
         json.dump({"config": _meta(cfg, 7, mc, {}), "digest": "x"}, f)
     agent = DRiFAgent(os.fspath(tmp_path / "final.pt"), device="cpu")
     assert agent.model.blind == ["accel", "speed", "yaw_rate"]
+    assert agent.model.risk.stride == 2               # and its dense heads convolve where they were trained to
     grid = agent.sensor["grid"]
     bev = torch.rand(7, *grid.shape).numpy()
     base, moved, _ = _egos()

@@ -128,3 +128,29 @@ def test_sweep_through_submitit_local_executor(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     for name in ("sanity_stop", "sanity_cruise"):
         assert (tmp_path / "runs" / name / "seed_0" / "run.json").exists(), name
+
+
+def test_importing_drif_pins_the_kernels_before_numpy_and_torch_load():
+    code = ("import drif, os, numpy, torch\n"
+            "from numpy._core._multiarray_umath import __cpu_features__ as f\n"
+            "from drif.run import check_kernel_pins, cpu_level\n"
+            "assert all(os.environ[k] == v for k, v in drif.KERNEL_PINS.items())\n"
+            "assert not any(f.get(x) for x in ('X86_V4', 'AVX512_ICL', 'AVX512_SPR'))\n"
+            "assert 'AVX512' not in torch.backends.cpu.get_cpu_capability()\n"
+            "check_kernel_pins()\n"
+            "print(cpu_level()['pins'])")
+    env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "ATEN_CPU_CAPABILITY",
+                                                         "ONEDNN_MAX_CPU_ISA", "MKL_CBWR")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=os.path.dirname(CONF_DIR))
+    assert out.returncode == 0, out.stderr
+    assert "X86_V4 AVX512_ICL AVX512_SPR" in out.stdout
+
+
+def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
+    from drif.run import check_kernel_pins, cpu_level
+    level = cpu_level()
+    check_kernel_pins(level)                        # this process imported drif first (conftest)
+    with pytest.raises(ConfigError, match="AVX-512 kernels in use.*import drif before numpy.*NPY_DISABLE_CPU_FEATURES"):
+        check_kernel_pins(dict(level, numpy_simd=["X86_V2", "X86_V3", "X86_V4"]))
+    with pytest.raises(ConfigError, match="torch AVX512"):
+        check_kernel_pins(dict(level, torch_cpu="AVX512"))

@@ -187,3 +187,34 @@ def test_the_cpu_warm_up_leaves_the_random_streams_alone():
     torch.manual_seed(3)
     warm_up_cpu_math()
     assert torch.equal(torch.rand(8), expected)
+
+
+def test_dense_heads_convolve_at_the_stride_and_return_full_grid_maps():
+    import torch.nn.functional as F
+    from drif.model import DenseHead
+    torch.manual_seed(0)
+    f = torch.randn(2, 64, 20, 12)
+    full, half = DenseHead(64, 5), DenseHead(64, 5, stride=2)
+    half.load_state_dict(full.state_dict())             # the same weights: only where post runs differs
+    full.eval(), half.eval()
+    with torch.no_grad():
+        ref = full.post(F.interpolate(full.pre(f), size=(80, 48), mode="bilinear", align_corners=False))
+        assert torch.equal(full(f, (80, 48)), ref)       # stride 1: the head as it always was
+        coarse = half.post(F.interpolate(half.pre(f), size=(40, 24), mode="bilinear", align_corners=False))
+        y = half(f, (80, 48))
+        assert y.shape == (2, 5, 80, 48) and not torch.allclose(y, ref)
+        assert torch.equal(y, F.interpolate(coarse, size=(80, 48), mode="bilinear", align_corners=False))
+        assert half(f, (81, 47)).shape == (2, 5, 81, 47)   # odd sizes: the coarse grid rounds up
+
+
+def test_dense_stride_is_in_the_stage1_key_model_key_and_checkpoint_meta_unless_it_is_1():
+    from drif.pipeline import _meta, _model_key
+    half, full = _cfg("drif"), _cfg("drif", "scale.dense_stride=1")
+    assert half.model.dense_stride == 2 and full.model.dense_stride == 1
+    assert stage1_key(half, "d")["dense_stride"] == 2 and "dense_stride" not in stage1_key(full, "d")
+    assert _model_key(half)["dense_stride"] == 2 and "dense_stride" not in _model_key(full)
+    m2, mc2 = build_model(half, in_ch=7)
+    m1, mc1 = build_model(full, in_ch=7)
+    assert m2.static.stride == m2.risk.stride == m2.aux_dense.stride == 2 and m1.risk.stride == 1
+    assert _meta(half, 7, mc2, {})["dense_stride"] == 2 and "dense_stride" not in _meta(full, 7, mc1, {})
+    assert _compose("+ablation=drif", "scale=paper").model.dense_stride == 1   # the paper scale: full resolution

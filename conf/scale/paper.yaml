@@ -5,3 +5,4 @@ train_routes: 880
 stage1_epochs: 30
 stage2_epochs: 30
 batch_size: 64
+dense_stride: 1

@@ -5,3 +5,4 @@ train_routes: 14
 stage1_epochs: 1
 stage2_epochs: 1
 batch_size: 16
+dense_stride: 2

@@ -30,6 +30,7 @@ class ScaleConfig:
     stage1_epochs: int = 3
     stage2_epochs: int = 2
     batch_size: int = 32
+    dense_stride: int = 2             # the dense heads' last convolution runs on a grid this much coarser
 
 
 @dataclass
@@ -86,6 +87,9 @@ class ModelConfig:
     # ego inputs the model never sees (drif.model.EGO_FIELDS), e.g. [speed, accel, yaw_rate] against
     # the inertia problem (+blind=motion); null: it sees them all
     blind: Optional[List[str]] = None
+    # the dense heads (aux, static, risk) convolve at 1/dense_stride of the grid, then upsample
+    # their logits; 1 = at the grid (drif.model.DenseHead)
+    dense_stride: int = "${scale.dense_stride}"  # type: ignore[assignment]
 
 
 @dataclass
@@ -150,19 +154,21 @@ class DrifConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
-#: Optional blocks added after runs were committed: absent (null), they hash as if they did not
-#: exist, so adding one does not invalidate the runs (and checkpoints) made before it.
-ABSENT_WHEN_NULL = ("train.augment", "agent.checkpoint", "agent.creep", "model.blind")
+#: Keys added after runs were committed -> the value that means "as before": at that value they
+#: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
+#: made before it.
+ABSENT_AT = {"train.augment": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
+             "scale.dense_stride": 1, "model.dense_stride": 1}
 
 
-def without_absent(c: dict, keys=ABSENT_WHEN_NULL) -> dict:
-    """``c`` (a config as a plain dict) without the ``keys`` whose value is null."""
-    for key in keys:
+def without_absent(c: dict, keys=ABSENT_AT) -> dict:
+    """``c`` (a config as a plain dict) without the ``keys`` that hold their "as before" value."""
+    for key, value in keys.items():
         *head, last = key.split(".")
         node = c
         for h in head:
             node = node.get(h) or {}
-        if last in node and node[last] is None:
+        if last in node and node[last] == value and type(node[last]) is type(value):
             node.pop(last)
     return c
 

@@ -2,6 +2,7 @@
 point, and four heads, each built only when its config is present.
 
     F_t = Phi(o_t, s_t, c_t, p_t)          encoder (small CNN or ResNet-style) + FiLM conditioning
+    (the dense heads convolve at 1/dense_stride of the grid and upsample their logits)
     aux    (stage 1): CenterNet heatmap + boxes, BEV semantics, range per ray
            (the stage-1 model is the encoder and this head only; stage 2 adds the others)
     static: K-class map logits M_hat (H x W)
@@ -60,15 +61,23 @@ class Encoder(nn.Module):
 
 
 class DenseHead(nn.Module):
-    """F_t -> full-resolution map with ``out`` channels."""
+    """F_t -> full-resolution map with ``out`` channels. With ``stride`` 1 the features are
+    upsampled to the grid and the last convolution runs there; with ``stride`` s it runs on a
+    grid s times coarser and its logits are upsampled (bilinear) to the grid: the same weights,
+    about half the training time of the whole model at s = 2 (bench/bench_train.py)."""
 
-    def __init__(self, dim: int, out: int, hidden: int = 32):
+    def __init__(self, dim: int, out: int, hidden: int = 32, stride: int = 1):
         super().__init__()
         self.pre = _conv(dim, hidden)
         self.post = nn.Conv2d(hidden, out, 3, 1, 1)
+        self.stride = stride
 
     def forward(self, f, size):
-        return self.post(F.interpolate(self.pre(f), size=size, mode="bilinear", align_corners=False))
+        if self.stride == 1:
+            return self.post(F.interpolate(self.pre(f), size=size, mode="bilinear", align_corners=False))
+        coarse = (-(-size[0] // self.stride), -(-size[1] // self.stride))
+        y = self.post(F.interpolate(self.pre(f), size=coarse, mode="bilinear", align_corners=False))
+        return F.interpolate(y, size=size, mode="bilinear", align_corners=False)
 
 
 #: Where each named ego input sits in the ego vector (drif.dataset.build_frame and the online
@@ -78,7 +87,7 @@ EGO_FIELDS = {"speed": [0], "accel": [1], "yaw_rate": [2], "command": list(range
 
 class DRiFModel(nn.Module):
     def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360,
-                 blind: list | None = None):
+                 blind: list | None = None, dense_stride: int = 1):
         super().__init__()
         # ego inputs the model never sees (zeroed in training and closed loop alike)
         unknown = sorted(set(blind or ()) - set(EGO_FIELDS))
@@ -96,12 +105,12 @@ class DRiFModel(nn.Module):
         d = self.enc.dim
         self.heads = set(k for k, v in heads.items() if v is not None)
         if "aux" in self.heads:
-            self.aux_dense = DenseHead(d, 1 + 6 + 4)          # heatmap, boxes(6), semantic(4)
+            self.aux_dense = DenseHead(d, 1 + 6 + 4, stride=dense_stride)          # heatmap, boxes(6), semantic(4)
             self.aux_range = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten(), nn.Linear(16 * d, n_rays))
         if "static" in self.heads:
-            self.static = DenseHead(d, heads["static"].get("classes", 5))
+            self.static = DenseHead(d, heads["static"].get("classes", 5), stride=dense_stride)
         if "risk" in self.heads:
-            self.risk = DenseHead(d, 1)
+            self.risk = DenseHead(d, 1, stride=dense_stride)
         if "plan" in self.heads:
             t = heads["plan"].get("n_waypoints", 8)
             self.n_wp = t

@@ -59,6 +59,8 @@ def stage1_key(cfg, dataset_id: str) -> dict:
            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
     if c["model"].get("blind"):                    # absent when unset: older stage-1 keys stay valid
         key["blind"] = sorted(c["model"]["blind"])
+    if c["model"].get("dense_stride", 1) != 1:     # likewise at full resolution
+        key["dense_stride"] = c["model"]["dense_stride"]
     return key
 
 
@@ -81,7 +83,8 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
     if stage == 1:
         c["heads"] = {"aux": c["heads"]["aux"]}
     torch.manual_seed(int(cfg.seed))
-    return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind")), c
+    return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind"),
+                     dense_stride=c.get("dense_stride", 1)), c
 
 
 def artifacts(cfg) -> dict:
@@ -193,6 +196,8 @@ def _meta(cfg, in_ch, mc, key) -> dict:
             "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
     if mc.get("blind"):
         meta["blind"] = sorted(mc["blind"])
+    if mc.get("dense_stride", 1) != 1:
+        meta["dense_stride"] = mc["dense_stride"]
     return meta
 
 

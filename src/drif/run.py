@@ -62,7 +62,7 @@ def suite_for(cfg: DictConfig) -> list[dict]:
 
 
 RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.stage1_epochs", "scale.stage2_epochs",
-                      "scale.batch_size")
+                      "scale.batch_size", "scale.dense_stride")
 
 
 #: Keys a run's results do not depend on: run control, and where results and caches live (the
@@ -153,10 +153,8 @@ def git_sha() -> str | None:
 
 
 def cpu_level() -> dict:
-    """The CPU and the numpy SIMD targets this process runs with. Numpy picks its float64 kernels
-    (sin, cos, arctan2, ...) by CPU feature level, and they can round differently in the last bit:
-    a route suite built on an AVX2-only CPU differed from the earlier machines' in 11 of 220
-    routes (those machines presumably had AVX-512; their level was not recorded, hence this)."""
+    """The CPU, the numpy SIMD targets and the torch CPU capability this process runs with, and
+    the kernel pins (``drif.KERNEL_PINS``) in its environment."""
     import platform
     try:
         from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
@@ -169,7 +167,25 @@ def cpu_level() -> dict:
             model = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), None)
     except OSError:
         pass
-    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": simd}
+    import torch
+    from drif import KERNEL_PINS
+    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": simd,
+            "torch_cpu": torch.backends.cpu.get_cpu_capability(),
+            "pins": {k: os.environ.get(k) for k in KERNEL_PINS}}
+
+
+def check_kernel_pins(level: dict | None = None) -> None:
+    """Refuse to run when an AVX-512 kernel level is in use although drif pins AVX2: numpy or
+    torch was imported before drif (so the pin came too late), or the environment overrides it."""
+    level = level or cpu_level()
+    bad = [f for f in (level["numpy_simd"] or []) if f.startswith(("X86_V4", "AVX512"))]
+    if "AVX512" in str(level["torch_cpu"]).upper():
+        bad.append(f"torch {level['torch_cpu']}")
+    if bad:
+        from drif import KERNEL_PINS
+        raise ConfigError(f"AVX-512 kernels in use ({', '.join(bad)}), so results would differ from other machines' in "
+                          "the last bit; import drif before numpy and torch, or start with "
+                          + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()))
 
 
 def _atomic_text(path: str, text: str) -> None:
@@ -185,6 +201,7 @@ def run(cfg: DictConfig) -> dict:
     from drif.sim.routes import write_suite
 
     validate(cfg)
+    check_kernel_pins()
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:
