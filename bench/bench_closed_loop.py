@@ -16,10 +16,11 @@ import sys
 import tempfile
 import time
 
-import torch
-
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's and torch's CPU kernels)
+import torch  # noqa: E402
+
 
 def parts() -> dict:
     """The entry point of each part -> its label (functions, so the profile is read by code object)."""

@@ -19,6 +19,8 @@ import sys
 import tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(ROOT, "src"))
+import drif  # noqa: E402,F401  (pins numpy's kernels in os.environ; the children, either revision, inherit it)
 
 
 def drive(ckpt: str | None, ids: list[int], out: str) -> None:

@@ -10,9 +10,9 @@ import statistics
 import sys
 import time
 
-import numpy as np
-
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
+import drif  # noqa: E402,F401  (first: it pins numpy's and torch's CPU kernels)
+import numpy as np  # noqa: E402
 from drif.risk import RiskConfig, risk_labels  # noqa: E402
 
 

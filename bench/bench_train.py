@@ -13,23 +13,24 @@ import statistics
 import sys
 import time
 
-import numpy as np
-import torch
-
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [os.path.join(ROOT, "src"), os.path.join(ROOT, "tests")]
+import drif  # noqa: E402,F401  (first: it pins numpy's and torch's CPU kernels)
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
 
 from drif.dataset import CachedFrames  # noqa: E402
 from drif.losses import compute_losses  # noqa: E402
 from drif.train import to_torch  # noqa: E402
 
 
-def _model(frames, in_ch):
+def _model(frames, in_ch, dense_stride=None):
     from hydra import compose, initialize_config_dir
     from drif.pipeline import build_model
     from drif.run import CONF_DIR  # noqa: F401  (registers the config schema)
     with initialize_config_dir(config_dir=os.path.abspath(os.path.join(ROOT, "conf")), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["+ablation=drif", f"data.frames={frames}"])
+        over = ["+ablation=drif", f"data.frames={frames}"] + ([] if dense_stride is None else [f"scale.dense_stride={dense_stride}"])
+        cfg = compose(config_name="config", overrides=over)
     return build_model(cfg, in_ch)
 
 
@@ -53,6 +54,8 @@ def main():
     ap.add_argument("--labels")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--batches", type=int, default=30)
+    ap.add_argument("--dense-stride", type=int, nargs="+", default=[1, 2],
+                    help="the dense heads' strides to time (the default scale uses 2)")
     a = ap.parse_args()
     torch.set_num_threads(2)
     if a.labels is None:
@@ -65,7 +68,8 @@ def main():
                                      "cache/labels", progress=False)
     data = CachedFrames(a.labels)
     in_ch = data.c
-    model, mc = _model(in_ch - 6, in_ch)
+    models = {s: _model(in_ch - 6, in_ch, s) for s in a.dense_stride}
+    model, mc = models[a.dense_stride[-1]]
     rng = np.random.default_rng(0)
     order = rng.permutation(len(data))
 
@@ -81,7 +85,14 @@ def main():
     rate(model, mc["heads"], data.grid, syn, 3)                  # warm-up
     r_syn = statistics.median(rate(model, mc["heads"], data.grid, syn, a.batches) for _ in range(3))
     r_real = statistics.median(rate(model, mc["heads"], data.grid, real, a.batches) for _ in range(3))
-    print(f"training samples/s: loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, ratio {r_real / r_syn:.2f} (target >= 0.9)")
+    print(f"training samples/s (dense_stride {a.dense_stride[-1]}): loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, "
+          f"ratio {r_real / r_syn:.2f} (target >= 0.9)")
+    rates = {}
+    for s, (m, c) in models.items():                          # the dense heads' stride, on the same batches
+        rate(m, c["heads"], data.grid, syn, 3)
+        rates[s] = statistics.median(rate(m, c["heads"], data.grid, syn, a.batches) for _ in range(3))
+    print("synthetic samples/s by dense_stride: " + ", ".join(f"{s}: {r:.0f}" for s, r in rates.items())
+          + (f"; ratio {rates[a.dense_stride[-1]] / rates[a.dense_stride[0]]:.2f}" if len(rates) > 1 else ""))
     torch.set_num_threads(1)
     model.eval()
     x = fixed[0]

@@ -27,6 +27,7 @@ import tempfile
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's kernels, here and in the children)
 
 
 def child(ablation: str, steps: int, dst: str, seed: int) -> None:

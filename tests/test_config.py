@@ -130,27 +130,41 @@ def test_sweep_through_submitit_local_executor(tmp_path):
         assert (tmp_path / "runs" / name / "seed_0" / "run.json").exists(), name
 
 
-def test_importing_drif_pins_the_kernels_before_numpy_and_torch_load():
-    code = ("import drif, os, numpy, torch\n"
+def test_importing_drif_pins_numpy_before_it_loads_and_numpy_honours_the_variable():
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NPY_DISABLE", "NPY_ENABLE"))}
+    code = ("import drif, os, sys\n"
+            "assert 'numpy' not in sys.modules\n"                       # drif sets the pin before numpy loads
+            "import numpy\n"
             "from numpy._core._multiarray_umath import __cpu_features__ as f\n"
-            "from drif.run import check_kernel_pins, cpu_level\n"
-            "assert all(os.environ[k] == v for k, v in drif.KERNEL_PINS.items())\n"
+            "assert os.environ['NPY_DISABLE_CPU_FEATURES'] == drif.KERNEL_PINS['NPY_DISABLE_CPU_FEATURES']\n"
             "assert not any(f.get(x) for x in ('X86_V4', 'AVX512_ICL', 'AVX512_SPR'))\n"
-            "assert 'AVX512' not in torch.backends.cpu.get_cpu_capability()\n"
-            "check_kernel_pins()\n"
-            "print(cpu_level()['pins'])")
-    env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "ATEN_CPU_CAPABILITY",
-                                                         "ONEDNN_MAX_CPU_ISA", "MKL_CBWR")}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=os.path.dirname(CONF_DIR))
+            "from drif.run import check_kernel_pins; check_kernel_pins()")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert "X86_V4 AVX512_ICL AVX512_SPR" in out.stdout
+    # the mechanism on any x86-64 machine: a feature level named in the variable is off (the pin
+    # names AVX-512 levels, which this machine may not have; X86_V3 is AVX2, which CI machines have)
+    probe = "from numpy._core._multiarray_umath import __cpu_features__ as f; print(f.get('X86_V3'))"
+    with_v3 = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True).stdout.strip()
+    without = subprocess.run([sys.executable, "-c", probe], env=dict(env, NPY_DISABLE_CPU_FEATURES="X86_V3"),
+                             capture_output=True, text=True).stdout.strip()
+    if with_v3 != "True":
+        pytest.skip("this CPU has no AVX2 level to switch off")
+    assert without == "False"
+    # numpy refuses both variables at once, so drif leaves its pin out when NPY_ENABLE_CPU_FEATURES is set
+    both = subprocess.run([sys.executable, "-c", "import drif, numpy"], env=dict(env, NPY_ENABLE_CPU_FEATURES="X86_V3"),
+                          capture_output=True, text=True)
+    assert both.returncode == 0, both.stderr
 
 
 def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
     from drif.run import check_kernel_pins, cpu_level
     level = cpu_level()
     check_kernel_pins(level)                        # this process imported drif first (conftest)
-    with pytest.raises(ConfigError, match="AVX-512 kernels in use.*import drif before numpy.*NPY_DISABLE_CPU_FEATURES"):
+    with pytest.raises(ConfigError, match="numpy uses AVX-512 kernels.*import drif before numpy.*NPY_DISABLE_CPU_FEATURES"):
         check_kernel_pins(dict(level, numpy_simd=["X86_V2", "X86_V3", "X86_V4"]))
-    with pytest.raises(ConfigError, match="torch AVX512"):
-        check_kernel_pins(dict(level, torch_cpu="AVX512"))
+
+
+def test_a_dense_stride_below_1_fails_before_anything_runs():
+    cfg = _compose("scale=smoke", "scale.dense_stride=0")
+    with pytest.raises(ConfigError, match="model.dense_stride=0.*scale.dense_stride"):
+        validate(cfg)

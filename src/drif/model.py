@@ -68,6 +68,8 @@ class DenseHead(nn.Module):
 
     def __init__(self, dim: int, out: int, hidden: int = 32, stride: int = 1):
         super().__init__()
+        if stride < 1:
+            raise ValueError(f"dense head stride {stride}: use 1 (full resolution) or more")
         self.pre = _conv(dim, hidden)
         self.post = nn.Conv2d(hidden, out, 3, 1, 1)
         self.stride = stride

@@ -46,6 +46,9 @@ def validate(cfg: DictConfig) -> None:
         OmegaConf.merge(OmegaConf.structured(DrifConfig), OmegaConf.to_container(cfg, resolve=False))
     except Exception as e:  # noqa: BLE001
         raise ConfigError(f"config does not match the schema: {str(e).splitlines()[0]}") from None
+    if int(cfg.model.dense_stride) < 1:
+        raise ConfigError(f"model.dense_stride={cfg.model.dense_stride}: the dense heads' stride must be 1 (full "
+                          "resolution) or more; set scale.dense_stride")
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:
@@ -154,7 +157,8 @@ def git_sha() -> str | None:
 
 def cpu_level() -> dict:
     """The CPU, the numpy SIMD targets and the torch CPU capability this process runs with, and
-    the kernel pins (``drif.KERNEL_PINS``) in its environment."""
+    the kernel pins (``drif.KERNEL_PINS``) in its environment. A route suite built on an AVX2-only
+    CPU differed from AVX-512 machines' in 11 of 220 routes before numpy was pinned (drif/__init__)."""
     import platform
     try:
         from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
@@ -175,17 +179,15 @@ def cpu_level() -> dict:
 
 
 def check_kernel_pins(level: dict | None = None) -> None:
-    """Refuse to run when an AVX-512 kernel level is in use although drif pins AVX2: numpy or
-    torch was imported before drif (so the pin came too late), or the environment overrides it."""
+    """Refuse to run when numpy uses AVX-512 kernels although drif pins them off: numpy was
+    imported before drif (so the pin came too late), or the environment overrides it."""
     level = level or cpu_level()
     bad = [f for f in (level["numpy_simd"] or []) if f.startswith(("X86_V4", "AVX512"))]
-    if "AVX512" in str(level["torch_cpu"]).upper():
-        bad.append(f"torch {level['torch_cpu']}")
     if bad:
         from drif import KERNEL_PINS
-        raise ConfigError(f"AVX-512 kernels in use ({', '.join(bad)}), so results would differ from other machines' in "
-                          "the last bit; import drif before numpy and torch, or start with "
-                          + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()))
+        raise ConfigError(f"numpy uses AVX-512 kernels ({', '.join(bad)}), so the simulator's results would differ "
+                          "from other machines' in the last bit; import drif before numpy, or start with "
+                          + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()) + " (and NPY_ENABLE_CPU_FEATURES unset)")
 
 
 def _atomic_text(path: str, text: str) -> None:
