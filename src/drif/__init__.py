@@ -10,15 +10,19 @@ inherit the environment); a value already in the environment is left as it is, a
 numpy's own ``NPY_ENABLE_CPU_FEATURES``. ``drif.run.check_kernel_pins`` refuses a run that got
 AVX-512 kernels anyway, and ``drif.run.cpu_level`` records what it got.
 
-Torch is not pinned: its kernels, thread count and oneDNN's blocking choices also vary with
-the CPU, so learned checkpoints and their metrics are bit-reproducible on the same CPU type.
+MKL, which torch uses for matrix products, is held to its AVX2 code path (``MKL_CBWR``, its
+conditional-numerical-reproducibility mode); on this project's AMD machines that changes its
+results against MKL's default choice (bench/pin_probe.py). The rest of torch is not pinned: its
+kernels, thread count and oneDNN's blocking choices also vary with the CPU, so learned
+checkpoints and their metrics are bit-reproducible on the same CPU type only.
 """
 import os
 
 __version__ = "0.1.0"
 
-#: environment variable -> value: numpy's AVX-512 dispatch targets (numpy 2.4 names) are off
-KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
-if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
-    for _k, _v in KERNEL_PINS.items():
+#: environment variable -> value: numpy's AVX-512 dispatch targets (numpy 2.4 names) are off;
+#: MKL takes its AVX2 branch
+KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "MKL_CBWR": "AVX2"}
+for _k, _v in KERNEL_PINS.items():
+    if not (_k == "NPY_DISABLE_CPU_FEATURES" and "NPY_ENABLE_CPU_FEATURES" in os.environ):   # numpy refuses both
         os.environ.setdefault(_k, _v)

@@ -1,0 +1,68 @@
+"""Does a kernel pin change what this machine computes? Four AdamW steps of the default model
+on synthetic batches (2 threads), then one closed-loop inference, in fresh processes that differ
+only in one environment variable; prints a hash of the weights and the output per setting.
+
+    python bench/pin_probe.py
+
+Equal hashes: the setting leaves this machine's training as it is. Asserts nothing.
+"""
+import hashlib
+import os
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+SETTINGS = {"MKL_CBWR=AVX2 (drif's pin)": {"MKL_CBWR": "AVX2"}, "MKL_CBWR unset (MKL's own choice)": {"MKL_CBWR": None},
+            "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
+            "+ ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "+ ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
+
+
+def child() -> None:
+    sys.path[:0] = [os.path.join(ROOT, "src"), os.path.join(ROOT, "tests")]
+    import drif  # noqa: F401
+    import torch
+    from hydra import compose, initialize_config_dir
+    import synthetic
+    from drif.losses import compute_losses
+    from drif.pipeline import build_model
+    from drif.run import CONF_DIR
+    from drif.sensor import GridConfig
+    from drif.train import to_torch
+    with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["+ablation=drif"])
+    grid = GridConfig(res=1.0)
+    torch.set_num_threads(2)
+    model, mc = build_model(cfg, in_ch=10)
+    opt = torch.optim.AdamW(model.parameters(), 3e-4)
+    for k in range(4):
+        b = to_torch(synthetic.items(16, 10, grid, seed=k), "cpu")
+        out = model(b["bev"], b["ego"], outputs={"plan", "static", "risk"})
+        loss = sum(compute_losses(out, b, mc["heads"], grid, 2, False).values())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    model.eval()
+    torch.set_num_threads(1)
+    with torch.no_grad():
+        y = model(b["bev"][:1], b["ego"][:1], outputs={"plan"})["waypoints"]
+    blob = b"".join(p.detach().numpy().tobytes() for p in model.parameters()) + y.numpy().tobytes()
+    print(hashlib.sha1(blob).hexdigest()[:12])
+
+
+def main():
+    if sys.argv[1:] == ["--child"]:
+        return child()
+    base = {k: v for k, v in os.environ.items() if k not in ("MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")}
+    for label, change in SETTINGS.items():
+        env = dict(base)
+        for k, v in change.items():
+            if v is None:
+                env[k] = ""            # drif's setdefault keeps an empty value: MKL then takes its own choice
+            else:
+                env[k] = v
+        out = subprocess.run([sys.executable, __file__, "--child"], env=env, capture_output=True, text=True)
+        print(f"{label:36s} {out.stdout.strip() or out.stderr.strip().splitlines()[-1]}")
+
+
+if __name__ == "__main__":
+    main()
