@@ -55,7 +55,7 @@ def main():
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--batches", type=int, default=30)
     ap.add_argument("--dense-stride", type=int, nargs="+", default=[1, 2],
-                    help="the dense heads' strides to time (the default scale uses 2)")
+                    help="the dense heads' strides to time (every scale uses 1; the first is the loader check's)")
     a = ap.parse_args()
     torch.set_num_threads(2)
     if a.labels is None:
@@ -69,7 +69,7 @@ def main():
     data = CachedFrames(a.labels)
     in_ch = data.c
     models = {s: _model(in_ch - 6, in_ch, s) for s in a.dense_stride}
-    model, mc = models[a.dense_stride[-1]]
+    model, mc = models[a.dense_stride[0]]
     rng = np.random.default_rng(0)
     order = rng.permutation(len(data))
 
@@ -85,7 +85,7 @@ def main():
     rate(model, mc["heads"], data.grid, syn, 3)                  # warm-up
     r_syn = statistics.median(rate(model, mc["heads"], data.grid, syn, a.batches) for _ in range(3))
     r_real = statistics.median(rate(model, mc["heads"], data.grid, real, a.batches) for _ in range(3))
-    print(f"training samples/s (dense_stride {a.dense_stride[-1]}): loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, "
+    print(f"training samples/s (dense_stride {a.dense_stride[0]}): loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, "
           f"ratio {r_real / r_syn:.2f} (target >= 0.9)")
     rates = {}
     for s, (m, c) in models.items():                          # the dense heads' stride, on the same batches

@@ -4,7 +4,8 @@ only in one environment variable; prints a hash of the weights and the output pe
 
     python bench/pin_probe.py
 
-Equal hashes: the setting leaves this machine's training as it is. Asserts nothing.
+A hash equal to the first row's: the setting leaves this machine's training as it is (drif pins
+none of these; see drif/__init__). Asserts nothing.
 """
 import hashlib
 import os
@@ -12,9 +13,9 @@ import subprocess
 import sys
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-SETTINGS = {"MKL_CBWR=AVX2 (drif's pin)": {"MKL_CBWR": "AVX2"}, "MKL_CBWR unset (MKL's own choice)": {"MKL_CBWR": None},
+SETTINGS = {"as drif runs (no torch-side pin)": {}, "MKL_CBWR=AVX2": {"MKL_CBWR": "AVX2"},
             "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
-            "+ ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "+ ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
+            "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
 
 
 def child() -> None:
@@ -55,11 +56,7 @@ def main():
     base = {k: v for k, v in os.environ.items() if k not in ("MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")}
     for label, change in SETTINGS.items():
         env = dict(base)
-        for k, v in change.items():
-            if v is None:
-                env[k] = ""            # drif's setdefault keeps an empty value: MKL then takes its own choice
-            else:
-                env[k] = v
+        env.update(change)
         out = subprocess.run([sys.executable, __file__, "--child"], env=env, capture_output=True, text=True)
         print(f"{label:36s} {out.stdout.strip() or out.stderr.strip().splitlines()[-1]}")
 

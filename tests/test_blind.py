@@ -59,7 +59,8 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     full = "scale.dense_stride=1"
     assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", full), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
     assert config_hash(_compose("name=drif_blind", full), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
-    assert config_hash(_compose("name=drif_blind")) != config_hash(_compose("name=drif_blind", full))
+    assert config_hash(_compose("name=drif_blind")) == config_hash(_compose("name=drif_blind", full))   # 1 is the default
+    assert config_hash(_compose("name=drif_blind", "scale.dense_stride=2")) != config_hash(_compose("name=drif_blind"))
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]
     assert "blind" not in _model_key(off) and _model_key(on)["blind"] == ["speed", "accel", "yaw_rate"]
@@ -74,7 +75,7 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
 def test_the_closed_loop_agent_is_blind_when_its_checkpoint_was(tmp_path):
     from drif.agents.drif_agent import DRiFAgent
     from drif.pipeline import _meta, build_model
-    cfg = _compose("+ablation=drif", "scale=smoke")   # blind: motion is the default
+    cfg = _compose("+ablation=drif", "scale=smoke", "scale.dense_stride=2")   # blind: motion is the default
     model, mc = build_model(cfg, in_ch=7)
     torch.save({"model": model.state_dict()}, tmp_path / "final.pt")
     with open(tmp_path / "config.json", "w") as f:

@@ -164,6 +164,14 @@ def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
         check_kernel_pins(dict(level, numpy_simd=["X86_V2", "X86_V3", "X86_V4"]))
 
 
+def test_an_overridden_pin_is_deliberate_and_runs(monkeypatch):
+    from drif.run import check_kernel_pins, cpu_level
+    monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "")      # remaking a run an AVX-512 machine made before the pin
+    level = dict(cpu_level(), numpy_simd=["X86_V2", "X86_V3", "X86_V4"])
+    check_kernel_pins(level)
+    assert cpu_level()["pins"] == {"NPY_DISABLE_CPU_FEATURES": ""}
+
+
 def test_a_dense_stride_below_1_fails_before_anything_runs():
     cfg = _compose("scale=smoke", "scale.dense_stride=0")
     with pytest.raises(ConfigError, match="model.dense_stride=0.*scale.dense_stride"):

@@ -209,12 +209,13 @@ def test_dense_heads_convolve_at_the_stride_and_return_full_grid_maps():
 
 def test_dense_stride_is_in_the_stage1_key_model_key_and_checkpoint_meta_unless_it_is_1():
     from drif.pipeline import _meta, _model_key
-    half, full = _cfg("drif"), _cfg("drif", "scale.dense_stride=1")
-    assert half.model.dense_stride == 2 and full.model.dense_stride == 1
+    half, full = _cfg("drif", "scale.dense_stride=2"), _cfg("drif")
+    assert half.model.dense_stride == 2 and full.model.dense_stride == 1   # full resolution is the default
     assert stage1_key(half, "d")["dense_stride"] == 2 and "dense_stride" not in stage1_key(full, "d")
     assert _model_key(half)["dense_stride"] == 2 and "dense_stride" not in _model_key(full)
     m2, mc2 = build_model(half, in_ch=7)
     m1, mc1 = build_model(full, in_ch=7)
     assert m2.static.stride == m2.risk.stride == m2.aux_dense.stride == 2 and m1.risk.stride == 1
     assert _meta(half, 7, mc2, {})["dense_stride"] == 2 and "dense_stride" not in _meta(full, 7, mc1, {})
-    assert _compose("+ablation=drif", "scale=paper").model.dense_stride == 1   # the paper scale: full resolution
+    for scale in ("smoke", "default", "paper"):
+        assert _compose("+ablation=drif", f"scale={scale}").model.dense_stride == 1

@@ -5,4 +5,4 @@ train_routes: 220
 stage1_epochs: 3
 stage2_epochs: 2
 batch_size: 32
-dense_stride: 2
+dense_stride: 1

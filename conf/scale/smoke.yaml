@@ -5,4 +5,4 @@ train_routes: 14
 stage1_epochs: 1
 stage2_epochs: 1
 batch_size: 16
-dense_stride: 2
+dense_stride: 1

@@ -10,19 +10,18 @@ inherit the environment); a value already in the environment is left as it is, a
 numpy's own ``NPY_ENABLE_CPU_FEATURES``. ``drif.run.check_kernel_pins`` refuses a run that got
 AVX-512 kernels anyway, and ``drif.run.cpu_level`` records what it got.
 
-MKL, which torch uses for matrix products, is held to its AVX2 code path (``MKL_CBWR``, its
-conditional-numerical-reproducibility mode); on this project's AMD machines that changes its
-results against MKL's default choice (bench/pin_probe.py). The rest of torch is not pinned: its
-kernels, thread count and oneDNN's blocking choices also vary with the CPU, so learned
-checkpoints and their metrics are bit-reproducible on the same CPU type only.
+Torch is not pinned. Its kernels, thread count and oneDNN's blocking choices vary with the CPU,
+so learned checkpoints and their metrics are bit-reproducible on the same CPU type only. MKL's
+reproducible mode (``MKL_CBWR=AVX2``) was tried and left out: on this project's AMD machines it
+changes training against MKL's own choice (``bench/pin_probe.py``), so the committed runs made
+on them would no longer be what the code gives, and it would still leave the rest of torch free.
 """
 import os
 
 __version__ = "0.1.0"
 
-#: environment variable -> value: numpy's AVX-512 dispatch targets (numpy 2.4 names) are off;
-#: MKL takes its AVX2 branch
-KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "MKL_CBWR": "AVX2"}
-for _k, _v in KERNEL_PINS.items():
-    if not (_k == "NPY_DISABLE_CPU_FEATURES" and "NPY_ENABLE_CPU_FEATURES" in os.environ):   # numpy refuses both
+#: environment variable -> value: numpy's AVX-512 dispatch targets (numpy 2.4 names) are off
+KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
+    for _k, _v in KERNEL_PINS.items():
         os.environ.setdefault(_k, _v)

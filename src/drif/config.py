@@ -30,7 +30,7 @@ class ScaleConfig:
     stage1_epochs: int = 3
     stage2_epochs: int = 2
     batch_size: int = 32
-    dense_stride: int = 2             # the dense heads' last convolution runs on a grid this much coarser
+    dense_stride: int = 1             # >1: the dense heads' last convolution runs on a grid this much coarser
 
 
 @dataclass

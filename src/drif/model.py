@@ -64,7 +64,9 @@ class DenseHead(nn.Module):
     """F_t -> full-resolution map with ``out`` channels. With ``stride`` 1 the features are
     upsampled to the grid and the last convolution runs there; with ``stride`` s it runs on a
     grid s times coarser and its logits are upsampled (bilinear) to the grid: the same weights,
-    about half the training time of the whole model at s = 2 (bench/bench_train.py)."""
+    about half the training time of the whole model at s = 2 (bench/bench_train.py), but in
+    closed loop `drif` seed 0 lost 6.85 +- 3.93 DS against s = 1 (results/dense_stride/), so
+    every scale keeps s = 1 and s > 1 is opt-in (scale.dense_stride)."""
 
     def __init__(self, dim: int, out: int, hidden: int = 32, stride: int = 1):
         super().__init__()

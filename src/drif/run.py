@@ -179,12 +179,15 @@ def cpu_level() -> dict:
 
 
 def check_kernel_pins(level: dict | None = None) -> None:
-    """Refuse to run when numpy uses AVX-512 kernels although drif pins them off: numpy was
-    imported before drif (so the pin came too late), or the environment overrides it."""
+    """Refuse to run when numpy uses AVX-512 kernels although drif's pin is in the environment:
+    numpy was imported before drif, so the pin came too late. A pin the environment overrides
+    (to remake runs an AVX-512 machine made before the pin: ``NPY_DISABLE_CPU_FEATURES=''``) is
+    deliberate; ``cpu_level`` records it in the run's provenance."""
+    from drif import KERNEL_PINS
     level = level or cpu_level()
     bad = [f for f in (level["numpy_simd"] or []) if f.startswith(("X86_V4", "AVX512"))]
-    if bad:
-        from drif import KERNEL_PINS
+    pinned = all(os.environ.get(k) == v for k, v in KERNEL_PINS.items()) and "NPY_ENABLE_CPU_FEATURES" not in os.environ
+    if bad and pinned:
         raise ConfigError(f"numpy uses AVX-512 kernels ({', '.join(bad)}), so the simulator's results would differ "
                           "from other machines' in the last bit; import drif before numpy, or start with "
                           + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()) + " (and NPY_ENABLE_CPU_FEATURES unset)")
