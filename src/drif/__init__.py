@@ -1,9 +1,11 @@
 """drif: Data-Driven Risk Fields (DRiF), reproduced closed-loop in highway-env.
 
-Importing drif keeps numpy off its AVX-512 kernels, so that the simulator computes the same on
-every x86-64 machine: numpy picks its float64 kernels (sin, cos, arctan2, exp, ...) by CPU
-feature level, and the AVX-512 ones round differently in the last bit. Before this pin an
-AVX2-only machine built 11 of 220 routes of the suite differently from the AVX-512 machines.
+Importing drif keeps numpy off its AVX-512 kernels, so that an AVX-512 machine's simulator
+computes what an AVX2 machine's does: numpy picks its float64 kernels (sin, cos, arctan2, exp,
+...) by CPU feature level, and the AVX-512 ones can round differently in the last bit. Before
+this pin an AVX2-only machine built 11 of 220 routes of the suite differently from the AVX-512
+machines. (Expected from numpy's dispatch, not checked: no AVX-512 machine was at hand. On an
+AVX2 machine, switching numpy's AVX2 kernels off as well leaves the suite as it is.)
 The pin takes effect only if it is set before numpy is first imported (``python -m drif.run``,
 ``drif.report``, ``drif.figures`` and ``drif.collect`` import drif first, and worker processes
 inherit the environment); a value already in the environment is left as it is, and so is
