@@ -18,7 +18,7 @@ import time
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
-import drif  # noqa: E402,F401  (first: it pins numpy's and torch's CPU kernels)
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import torch  # noqa: E402
 
 

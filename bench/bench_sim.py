@@ -13,7 +13,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
-import drif  # noqa: E402,F401  (first: it pins numpy's and torch's CPU kernels)
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import numpy as np  # noqa: E402
 
 from drif.agents.expert import Expert  # noqa: E402

@@ -4,16 +4,18 @@ only in one environment variable; prints a hash of the weights and the output pe
 
     python bench/pin_probe.py
 
-A hash equal to the first row's: the setting leaves this machine's training as it is (drif pins
+The first row runs twice: its two hashes show the noise floor (equal on this project's
+machines). A hash equal to the first row's: the setting leaves this machine's training as it is (drif pins
 none of these; see drif/__init__). Asserts nothing.
 """
+import argparse
 import hashlib
 import os
 import subprocess
 import sys
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-SETTINGS = {"as drif runs (no torch-side pin)": {}, "MKL_CBWR=AVX2": {"MKL_CBWR": "AVX2"},
+SETTINGS = {"as drif runs (no torch-side pin)": {}, "as drif runs, again": {}, "MKL_CBWR=AVX2": {"MKL_CBWR": "AVX2"},
             "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
             "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
 
@@ -28,11 +30,12 @@ def child() -> None:
     from drif.pipeline import build_model
     from drif.run import CONF_DIR
     from drif.sensor import GridConfig
-    from drif.train import to_torch
+    from drif.train import to_torch, warm_up_cpu_math
     with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
         cfg = compose(config_name="config", overrides=["+ablation=drif"])
     grid = GridConfig(res=1.0)
     torch.set_num_threads(2)
+    warm_up_cpu_math()                 # as training does: a process's first sqrt can differ from every later one
     model, mc = build_model(cfg, in_ch=10)
     opt = torch.optim.AdamW(model.parameters(), 3e-4)
     for k in range(4):
@@ -51,14 +54,17 @@ def child() -> None:
 
 
 def main():
-    if sys.argv[1:] == ["--child"]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    if ap.parse_args().child:
         return child()
-    base = {k: v for k, v in os.environ.items() if k not in ("MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")}
+    sys.path.insert(0, os.path.join(ROOT, "src"))
+    from drif import NUMERICS_ENV
+    base = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV[2:]}     # the torch-side ones
     for label, change in SETTINGS.items():
-        env = dict(base)
-        env.update(change)
-        out = subprocess.run([sys.executable, __file__, "--child"], env=env, capture_output=True, text=True)
-        print(f"{label:36s} {out.stdout.strip() or out.stderr.strip().splitlines()[-1]}")
+        out = subprocess.run([sys.executable, __file__, "--child"], env=dict(base, **change), capture_output=True, text=True)
+        err = (out.stderr.strip().splitlines() or ["no output"])[-1]
+        print(f"{label:36s} {out.stdout.strip() or err}")
 
 
 if __name__ == "__main__":

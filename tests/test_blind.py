@@ -59,7 +59,6 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     full = "scale.dense_stride=1"
     assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", full), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
     assert config_hash(_compose("name=drif_blind", full), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
-    assert config_hash(_compose("name=drif_blind")) == config_hash(_compose("name=drif_blind", full))   # 1 is the default
     assert config_hash(_compose("name=drif_blind", "scale.dense_stride=2")) != config_hash(_compose("name=drif_blind"))
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]

@@ -137,7 +137,7 @@ def test_importing_drif_pins_numpy_before_it_loads_and_numpy_honours_the_variabl
             "import numpy\n"
             "from numpy._core._multiarray_umath import __cpu_features__ as f\n"
             "assert os.environ['NPY_DISABLE_CPU_FEATURES'] == drif.KERNEL_PINS['NPY_DISABLE_CPU_FEATURES']\n"
-            "assert not any(f.get(x) for x in ('X86_V4', 'AVX512_ICL', 'AVX512_SPR'))\n"
+            "assert not any(f.get(x) for x in drif.NUMPY_OFF)\n"
             "from drif.run import check_kernel_pins; check_kernel_pins()")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -157,19 +157,17 @@ def test_importing_drif_pins_numpy_before_it_loads_and_numpy_honours_the_variabl
 
 
 def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
-    from drif.run import check_kernel_pins, cpu_level
-    level = cpu_level()
-    check_kernel_pins(level)                        # this process imported drif first (conftest)
+    from drif.run import check_kernel_pins
+    check_kernel_pins()                             # this process imported drif first (conftest)
     with pytest.raises(ConfigError, match="numpy uses AVX-512 kernels.*import drif before numpy.*NPY_DISABLE_CPU_FEATURES"):
-        check_kernel_pins(dict(level, numpy_simd=["X86_V2", "X86_V3", "X86_V4"]))
+        check_kernel_pins(["X86_V2", "X86_V3", "X86_V4"])
 
 
 def test_an_overridden_pin_is_deliberate_and_runs(monkeypatch):
     from drif.run import check_kernel_pins, cpu_level
     monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "")      # remaking a run an AVX-512 machine made before the pin
-    level = dict(cpu_level(), numpy_simd=["X86_V2", "X86_V3", "X86_V4"])
-    check_kernel_pins(level)
-    assert cpu_level()["pins"] == {"NPY_DISABLE_CPU_FEATURES": ""}
+    check_kernel_pins(["X86_V2", "X86_V3", "X86_V4"])
+    assert cpu_level()["env"]["NPY_DISABLE_CPU_FEATURES"] == ""
 
 
 def test_a_dense_stride_below_1_fails_before_anything_runs():

@@ -3,8 +3,8 @@
 Importing drif keeps numpy off its AVX-512 kernels, so that an AVX-512 machine's simulator
 computes what an AVX2 machine's does: numpy picks its float64 kernels (sin, cos, arctan2, exp,
 ...) by CPU feature level, and the AVX-512 ones can round differently in the last bit. Before
-this pin an AVX2-only machine built 11 of 220 routes of the suite differently from the AVX-512
-machines. (Expected from numpy's dispatch, not checked: no AVX-512 machine was at hand. On an
+this pin an AVX2-only machine built 11 of 220 routes of the suite differently from the earlier
+machines (presumably AVX-512 ones; their level was not recorded). (Expected from numpy's dispatch, not checked: no AVX-512 machine was at hand. On an
 AVX2 machine, switching numpy's AVX2 kernels off as well leaves the suite as it is.)
 The pin takes effect only if it is set before numpy is first imported (``python -m drif.run``,
 ``drif.report``, ``drif.figures`` and ``drif.collect`` import drif first, and worker processes
@@ -22,8 +22,12 @@ import os
 
 __version__ = "0.1.0"
 
-#: environment variable -> value: numpy's AVX-512 dispatch targets (numpy 2.4 names) are off
-KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+#: numpy's AVX-512 dispatch targets (numpy 2.4 names), switched off
+NUMPY_OFF = ("X86_V4", "AVX512_ICL", "AVX512_SPR")
+#: environment variable -> value
+KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_OFF)}
+#: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, and the
+#: torch-side ones bench/pin_probe.py tries
+NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")
 if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
-    for _k, _v in KERNEL_PINS.items():
-        os.environ.setdefault(_k, _v)
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", KERNEL_PINS["NPY_DISABLE_CPU_FEATURES"])

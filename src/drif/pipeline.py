@@ -21,9 +21,11 @@ import numpy as np
 from filelock import FileLock
 from omegaconf import OmegaConf
 
+from drif.config import ABSENT_AT
 from drif.train import config_digest
 
 VERSION = 2
+FULL_RES = ABSENT_AT["model.dense_stride"]      # the dense heads' stride keys leave out
 
 
 def _log(msg: str) -> None:
@@ -59,7 +61,7 @@ def stage1_key(cfg, dataset_id: str) -> dict:
            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
     if c["model"].get("blind"):                    # absent when unset: older stage-1 keys stay valid
         key["blind"] = sorted(c["model"]["blind"])
-    if c["model"].get("dense_stride", 1) != 1:     # likewise at full resolution
+    if c["model"].get("dense_stride", FULL_RES) != FULL_RES:   # likewise at full resolution
         key["dense_stride"] = c["model"]["dense_stride"]
     return key
 
@@ -178,7 +180,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
 
 
 def _model_key(cfg) -> dict:
-    """The model config stage 2 depends on; an unset ``blind`` is left out (older digests hold)."""
+    """The model config stage 2 depends on; an unset ``blind`` and a full-resolution
+    ``dense_stride`` are left out (older digests hold)."""
     from drif.config import without_absent
     return without_absent({"model": OmegaConf.to_container(cfg.model, resolve=True)})["model"]
 
@@ -196,7 +199,7 @@ def _meta(cfg, in_ch, mc, key) -> dict:
             "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
     if mc.get("blind"):
         meta["blind"] = sorted(mc["blind"])
-    if mc.get("dense_stride", 1) != 1:
+    if mc.get("dense_stride", FULL_RES) != FULL_RES:
         meta["dense_stride"] = mc["dense_stride"]
     return meta
 

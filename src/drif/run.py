@@ -155,16 +155,21 @@ def git_sha() -> str | None:
         return None
 
 
-def cpu_level() -> dict:
-    """The CPU, the numpy SIMD targets and the torch CPU capability this process runs with, and
-    the kernel pins (``drif.KERNEL_PINS``) in its environment. A route suite built on an AVX2-only
-    CPU differed from AVX-512 machines' in 11 of 220 routes before numpy was pinned (drif/__init__)."""
-    import platform
+def numpy_simd() -> list[str] | None:
+    """The SIMD targets numpy runs with in this process (baseline + dispatched ones in use)."""
     try:
         from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
-        simd = list(__cpu_baseline__) + [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
     except ImportError:                     # numpy moved its private module
-        simd = None
+        return None
+    return list(__cpu_baseline__) + [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+
+
+def cpu_level() -> dict:
+    """The CPU, numpy's SIMD targets and torch's CPU capability this process runs with, and the
+    numerics variables in its environment (``drif.NUMERICS_ENV``). A route suite built on an
+    AVX2-only CPU differed from the earlier (presumably AVX-512) machines' in 11 of 220 routes
+    before numpy was pinned (drif/__init__)."""
+    import platform
     model = None
     try:
         with open("/proc/cpuinfo") as f:
@@ -172,20 +177,19 @@ def cpu_level() -> dict:
     except OSError:
         pass
     import torch
-    from drif import KERNEL_PINS
-    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": simd,
+    from drif import NUMERICS_ENV
+    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": numpy_simd(),
             "torch_cpu": torch.backends.cpu.get_cpu_capability(),
-            "pins": {k: os.environ.get(k) for k in KERNEL_PINS}}
+            "env": {k: os.environ.get(k) for k in NUMERICS_ENV}}
 
 
-def check_kernel_pins(level: dict | None = None) -> None:
+def check_kernel_pins(simd: list[str] | None = None) -> None:
     """Refuse to run when numpy uses AVX-512 kernels although drif's pin is in the environment:
     numpy was imported before drif, so the pin came too late. A pin the environment overrides
     (to remake runs an AVX-512 machine made before the pin: ``NPY_DISABLE_CPU_FEATURES=''``) is
     deliberate; ``cpu_level`` records it in the run's provenance."""
-    from drif import KERNEL_PINS
-    level = level or cpu_level()
-    bad = [f for f in (level["numpy_simd"] or []) if f.startswith(("X86_V4", "AVX512"))]
+    from drif import KERNEL_PINS, NUMPY_OFF
+    bad = [f for f in ((numpy_simd() if simd is None else simd) or []) if f in NUMPY_OFF]
     pinned = all(os.environ.get(k) == v for k, v in KERNEL_PINS.items()) and "NPY_ENABLE_CPU_FEATURES" not in os.environ
     if bad and pinned:
         raise ConfigError(f"numpy uses AVX-512 kernels ({', '.join(bad)}), so the simulator's results would differ "
