@@ -19,8 +19,6 @@ import sys
 import tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.join(ROOT, "src"))
-import drif  # noqa: E402,F401  (pins numpy's kernels in os.environ; the children, either revision, inherit it)
 
 
 def drive(ckpt: str | None, ids: list[int], out: str) -> None:
@@ -59,6 +57,10 @@ def main():
     if a.drive:
         ck, ids, out = a.drive
         return drive(ck if ck != "-" else None, [int(x) for x in ids.split(",")], out)
+    # the parent only: a child imports drif from its side's src (PYTHONPATH), and inherits the
+    # numpy pin this import puts in os.environ, whichever revision it runs
+    sys.path.insert(0, os.path.join(ROOT, "src"))
+    import drif  # noqa: F401
     tmp = tempfile.mkdtemp(prefix="drif_bench_")
     old = os.path.join(tmp, "old")
     subprocess.run(["git", "worktree", "add", "--detach", "-f", old, a.against], cwd=ROOT, check=True,
