@@ -132,7 +132,6 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     reused_stages += ["label"] if reused else []
     frames = CachedFrames(lab_dir)
     tr_idx, va_idx = split(frames.meta["routes"], float(cfg.data.val_fraction))
-    train_data, val_data = CachedFrames(lab_dir, tr_idx), CachedFrames(lab_dir, va_idx)
     in_ch = frames.meta["bev_channels"]
     lw = OmegaConf.to_container(cfg.train.loss_weights, resolve=True)
     # ---- stage 1 (shared, content-addressed)
@@ -143,7 +142,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
         model, mc = build_model(cfg, in_ch, stage=1)
         init = "resume" if os.path.exists(os.path.join(s1, "last.pt")) else "scratch"
         _log(f"stage 1 {os.path.basename(s1)}: training ({'resuming' if init == 'resume' else 'from scratch'})")
-        train_stage(1, model, train_data, val_data, frames.grid, mc["heads"],
+        train_stage(1, model, CachedFrames(lab_dir, tr_idx), CachedFrames(lab_dir, va_idx), frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage1, resolve=True), lw, s1, _meta(cfg, in_ch, mc, key), init,
                     False, int(cfg.seed), cfg.train.device, progress)
     if build_once(s1, s1_final, train1):
@@ -171,7 +170,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
         aux2 = bool(cfg.train.stage2_aux)                # without its aux losses stage 2 skips the aux targets
         train_stage(2, model, CachedFrames(lab_dir, tr_idx, aux=aux2), CachedFrames(lab_dir, va_idx, aux=aux2), frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
-                    bool(cfg.train.stage2_aux), int(cfg.seed), cfg.train.device, progress,
+                    aux2, int(cfg.seed), cfg.train.device, progress,
                     augment=OmegaConf.to_container(cfg.train.augment, resolve=True) if cfg.train.augment is not None else None)
     times["stage2"] = round(time.time() - t, 1)
     return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
