@@ -174,3 +174,9 @@ def test_a_dense_stride_below_1_fails_before_anything_runs():
     cfg = _compose("scale=smoke", "scale.dense_stride=0")
     with pytest.raises(ConfigError, match="model.dense_stride=0.*scale.dense_stride"):
         validate(cfg)
+
+
+def test_a_dense_head_without_channels_fails_before_anything_runs():
+    cfg = _compose("scale=smoke", "model.dense_hidden=0")
+    with pytest.raises(ConfigError, match="model.dense_hidden=0"):
+        validate(cfg)

@@ -219,3 +219,22 @@ def test_dense_stride_is_in_the_stage1_key_model_key_and_checkpoint_meta_unless_
     assert _meta(half, 7, mc2, {})["dense_stride"] == 2 and "dense_stride" not in _meta(full, 7, mc1, {})
     for scale in ("smoke", "default", "paper"):
         assert _compose("+ablation=drif", f"scale={scale}").model.dense_stride == 1
+
+
+def test_dense_hidden_is_in_the_stage1_key_model_key_checkpoint_meta_and_agent_unless_it_is_32(tmp_path):
+    import json
+    from drif.agents.drif_agent import DRiFAgent
+    from drif.pipeline import _meta, _model_key
+    thin, wide = _cfg("drif", "model.dense_hidden=16"), _cfg("drif")
+    assert wide.model.dense_hidden == 32                                  # every committed run's width
+    assert stage1_key(thin, "d")["dense_hidden"] == 16 and "dense_hidden" not in stage1_key(wide, "d")
+    assert _model_key(thin)["dense_hidden"] == 16 and "dense_hidden" not in _model_key(wide)
+    m, mc = build_model(thin, in_ch=7)
+    for head in (m.static, m.risk, m.aux_dense):
+        assert head.pre[0].out_channels == head.post.in_channels == 16
+    assert build_model(wide, in_ch=7)[0].risk.post.in_channels == 32
+    meta = _meta(thin, 7, mc, {})
+    assert meta["dense_hidden"] == 16 and "dense_hidden" not in _meta(wide, 7, build_model(wide, in_ch=7)[1], {})
+    torch.save({"model": m.state_dict()}, tmp_path / "final.pt")          # the agent rebuilds the thin heads
+    (tmp_path / "config.json").write_text(json.dumps({"config": meta, "digest": "t"}))
+    assert DRiFAgent(str(tmp_path / "final.pt")).model.risk.post.in_channels == 16

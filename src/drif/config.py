@@ -90,6 +90,9 @@ class ModelConfig:
     # the dense heads (aux, static, risk) convolve at 1/dense_stride of the grid, then upsample
     # their logits; 1 = at the grid (drif.model.DenseHead)
     dense_stride: int = "${scale.dense_stride}"  # type: ignore[assignment]
+    # channels of the dense heads' full-resolution convolution (drif.model.DenseHead); 32 is the
+    # recipe every committed run used, fewer trains faster (see results/dense_hidden/)
+    dense_hidden: int = 32
 
 
 @dataclass
@@ -158,7 +161,7 @@ class DrifConfig:
 #: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
 #: made before it.
 ABSENT_AT = {"train.augment": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
-             "scale.dense_stride": 1, "model.dense_stride": 1}
+             "scale.dense_stride": 1, "model.dense_stride": 1, "model.dense_hidden": 32}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -26,6 +26,7 @@ from drif.train import config_digest
 
 VERSION = 2
 FULL_RES = ABSENT_AT["model.dense_stride"]      # the dense heads' stride keys leave out
+HIDDEN = ABSENT_AT["model.dense_hidden"]        # and their width
 
 
 def _log(msg: str) -> None:
@@ -63,6 +64,8 @@ def stage1_key(cfg, dataset_id: str) -> dict:
         key["blind"] = sorted(c["model"]["blind"])
     if c["model"].get("dense_stride", FULL_RES) != FULL_RES:   # likewise at full resolution
         key["dense_stride"] = c["model"]["dense_stride"]
+    if c["model"].get("dense_hidden", HIDDEN) != HIDDEN:
+        key["dense_hidden"] = c["model"]["dense_hidden"]
     return key
 
 
@@ -86,7 +89,7 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
         c["heads"] = {"aux": c["heads"]["aux"]}
     torch.manual_seed(int(cfg.seed))
     return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind"),
-                     dense_stride=c.get("dense_stride", 1)), c
+                     dense_stride=c.get("dense_stride", FULL_RES), dense_hidden=c.get("dense_hidden", HIDDEN)), c
 
 
 def artifacts(cfg) -> dict:
@@ -179,8 +182,8 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
 
 
 def _model_key(cfg) -> dict:
-    """The model config stage 2 depends on; an unset ``blind`` and a full-resolution
-    ``dense_stride`` are left out (older digests hold)."""
+    """The model config stage 2 depends on; an unset ``blind``, a full-resolution
+    ``dense_stride`` and the 32-channel ``dense_hidden`` are left out (older digests hold)."""
     from drif.config import without_absent
     return without_absent({"model": OmegaConf.to_container(cfg.model, resolve=True)})["model"]
 
@@ -200,6 +203,8 @@ def _meta(cfg, in_ch, mc, key) -> dict:
         meta["blind"] = sorted(mc["blind"])
     if mc.get("dense_stride", FULL_RES) != FULL_RES:
         meta["dense_stride"] = mc["dense_stride"]
+    if mc.get("dense_hidden", HIDDEN) != HIDDEN:
+        meta["dense_hidden"] = mc["dense_hidden"]
     return meta
 
 
