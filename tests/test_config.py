@@ -177,6 +177,7 @@ def test_a_dense_stride_below_1_fails_before_anything_runs():
 
 
 def test_a_dense_head_without_channels_fails_before_anything_runs():
-    cfg = _compose("scale=smoke", "model.dense_hidden=0")
-    with pytest.raises(ConfigError, match="model.dense_hidden=0"):
+    cfg = _compose("scale=smoke", "model.heads.risk.hidden=0")
+    with pytest.raises(ConfigError, match="model.heads.risk.hidden=0"):
         validate(cfg)
+    validate(_compose("scale=smoke", "+ablation=wo_risk"))                 # a removed head has no width to check

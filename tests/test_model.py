@@ -221,20 +221,25 @@ def test_dense_stride_is_in_the_stage1_key_model_key_and_checkpoint_meta_unless_
         assert _compose("+ablation=drif", f"scale={scale}").model.dense_stride == 1
 
 
-def test_dense_hidden_is_in_the_stage1_key_model_key_checkpoint_meta_and_agent_unless_it_is_32(tmp_path):
+
+def test_a_dense_heads_width_is_in_the_stage1_key_model_key_checkpoint_meta_and_agent_unless_it_is_32(tmp_path):
     import json
     from drif.agents.drif_agent import DRiFAgent
     from drif.pipeline import _meta, _model_key
-    thin, wide = _cfg("drif", "model.dense_hidden=16"), _cfg("drif")
-    assert wide.model.dense_hidden == 32                                  # every committed run's width
-    assert stage1_key(thin, "d")["dense_hidden"] == 16 and "dense_hidden" not in stage1_key(wide, "d")
-    assert _model_key(thin)["dense_hidden"] == 16 and "dense_hidden" not in _model_key(wide)
+    thin = _cfg("drif", "model.heads.static.hidden=16", "model.heads.risk.hidden=8")
+    aux16, wide = _cfg("drif", "model.heads.aux.hidden=16"), _cfg("drif")
+    assert wide.model.heads.static.hidden == wide.model.heads.risk.hidden == wide.model.heads.aux.hidden == 32
+    assert stage1_key(thin, "d") == stage1_key(wide, "d")                 # stage 1 trains the aux head only
+    assert stage1_key(aux16, "d")["aux"]["hidden"] == 16 and "hidden" not in stage1_key(wide, "d")["aux"]
+    assert _model_key(thin)["heads"]["static"]["hidden"] == 16 and "hidden" not in _model_key(wide)["heads"]["static"]
     m, mc = build_model(thin, in_ch=7)
-    for head in (m.static, m.risk, m.aux_dense):
-        assert head.pre[0].out_channels == head.post.in_channels == 16
-    assert build_model(wide, in_ch=7)[0].risk.post.in_channels == 32
+    assert m.static.pre[0].out_channels == m.static.post.in_channels == 16
+    assert m.risk.post.in_channels == 8 and m.aux_dense.post.in_channels == 32
     meta = _meta(thin, 7, mc, {})
-    assert meta["dense_hidden"] == 16 and "dense_hidden" not in _meta(wide, 7, build_model(wide, in_ch=7)[1], {})
+    assert meta["heads"]["static"]["hidden"] == 16 and mc["heads"]["aux"]["hidden"] == 32   # mc untouched
+    assert "hidden" not in meta["heads"]["aux"]
+    assert all("hidden" not in h for h in _meta(wide, 7, build_model(wide, in_ch=7)[1], {})["heads"].values() if h)
     torch.save({"model": m.state_dict()}, tmp_path / "final.pt")          # the agent rebuilds the thin heads
     (tmp_path / "config.json").write_text(json.dumps({"config": meta, "digest": "t"}))
-    assert DRiFAgent(str(tmp_path / "final.pt")).model.risk.post.in_channels == 16
+    agent = DRiFAgent(str(tmp_path / "final.pt"))
+    assert agent.model.static.post.in_channels == 16 and agent.model.risk.post.in_channels == 8

@@ -53,17 +53,20 @@ class EncoderConfig:
 @dataclass
 class AuxHeadConfig:
     n_rays: int = 360
+    hidden: int = 32                  # channels of the head's full-resolution convolution (drif.model.DenseHead)
 
 
 @dataclass
 class StaticHeadConfig:
     classes: int = 5
+    hidden: int = 32                  # as for aux; fewer train faster (results/dense_hidden/)
 
 
 @dataclass
 class RiskHeadConfig:
     supervision: str = "relative"     # relative (pairwise hinge) | absolute (regression ablation)
     gamma: float = 1.0
+    hidden: int = 32                  # as for aux
 
 
 @dataclass
@@ -90,9 +93,6 @@ class ModelConfig:
     # the dense heads (aux, static, risk) convolve at 1/dense_stride of the grid, then upsample
     # their logits; 1 = at the grid (drif.model.DenseHead)
     dense_stride: int = "${scale.dense_stride}"  # type: ignore[assignment]
-    # channels of the dense heads' full-resolution convolution (drif.model.DenseHead); 32 is the
-    # recipe every committed run used, fewer trains faster (see results/dense_hidden/)
-    dense_hidden: int = 32
 
 
 @dataclass
@@ -161,7 +161,8 @@ class DrifConfig:
 #: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
 #: made before it.
 ABSENT_AT = {"train.augment": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
-             "scale.dense_stride": 1, "model.dense_stride": 1, "model.dense_hidden": 32}
+             "scale.dense_stride": 1, "model.dense_stride": 1,
+             "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -91,7 +91,7 @@ EGO_FIELDS = {"speed": [0], "accel": [1], "yaw_rate": [2], "command": list(range
 
 class DRiFModel(nn.Module):
     def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360,
-                 blind: list | None = None, dense_stride: int = 1, dense_hidden: int = 32):
+                 blind: list | None = None, dense_stride: int = 1):
         super().__init__()
         # ego inputs the model never sees (zeroed in training and closed loop alike)
         unknown = sorted(set(blind or ()) - set(EGO_FIELDS))
@@ -109,12 +109,13 @@ class DRiFModel(nn.Module):
         d = self.enc.dim
         self.heads = set(k for k, v in heads.items() if v is not None)
         if "aux" in self.heads:
-            self.aux_dense = DenseHead(d, 1 + 6 + 4, dense_hidden, dense_stride)          # heatmap, boxes(6), semantic(4)
+            self.aux_dense = DenseHead(d, 1 + 6 + 4, heads["aux"].get("hidden", 32), dense_stride)          # heatmap, boxes(6), semantic(4)
             self.aux_range = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten(), nn.Linear(16 * d, n_rays))
         if "static" in self.heads:
-            self.static = DenseHead(d, heads["static"].get("classes", 5), dense_hidden, dense_stride)
+            self.static = DenseHead(d, heads["static"].get("classes", 5), heads["static"].get("hidden", 32),
+                                    dense_stride)
         if "risk" in self.heads:
-            self.risk = DenseHead(d, 1, dense_hidden, dense_stride)
+            self.risk = DenseHead(d, 1, heads["risk"].get("hidden", 32), dense_stride)
         if "plan" in self.heads:
             t = heads["plan"].get("n_waypoints", 8)
             self.n_wp = t

@@ -12,6 +12,7 @@ by content, then an agent factory for closed-loop evaluation.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import os
@@ -26,7 +27,6 @@ from drif.train import config_digest
 
 VERSION = 2
 FULL_RES = ABSENT_AT["model.dense_stride"]      # the dense heads' stride keys leave out
-HIDDEN = ABSENT_AT["model.dense_hidden"]        # and their width
 
 
 def _log(msg: str) -> None:
@@ -56,7 +56,8 @@ def frame_config(cfg):
 
 
 def stage1_key(cfg, dataset_id: str) -> dict:
-    c = OmegaConf.to_container(cfg, resolve=True)
+    from drif.config import without_absent
+    c = without_absent(OmegaConf.to_container(cfg, resolve=True))   # e.g. aux.hidden at 32: older keys hold
     key = {"version": VERSION, "dataset": dataset_id, "grid": c["data"]["grid"], "frames": c["data"]["frames"],
            "encoder": c["model"]["encoder"], "aux": c["model"]["heads"]["aux"], "stage1": c["train"]["stage1"],
            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
@@ -64,8 +65,6 @@ def stage1_key(cfg, dataset_id: str) -> dict:
         key["blind"] = sorted(c["model"]["blind"])
     if c["model"].get("dense_stride", FULL_RES) != FULL_RES:   # likewise at full resolution
         key["dense_stride"] = c["model"]["dense_stride"]
-    if c["model"].get("dense_hidden", HIDDEN) != HIDDEN:
-        key["dense_hidden"] = c["model"]["dense_hidden"]
     return key
 
 
@@ -89,7 +88,7 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
         c["heads"] = {"aux": c["heads"]["aux"]}
     torch.manual_seed(int(cfg.seed))
     return DRiFModel(in_ch, ego_dim, c["encoder"], c["heads"], blind=c.get("blind"),
-                     dense_stride=c.get("dense_stride", FULL_RES), dense_hidden=c.get("dense_hidden", HIDDEN)), c
+                     dense_stride=c.get("dense_stride", FULL_RES)), c
 
 
 def artifacts(cfg) -> dict:
@@ -183,7 +182,7 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
 
 def _model_key(cfg) -> dict:
     """The model config stage 2 depends on; an unset ``blind``, a full-resolution
-    ``dense_stride`` and the 32-channel ``dense_hidden`` are left out (older digests hold)."""
+    ``dense_stride`` and 32-channel dense heads are left out (older digests hold)."""
     from drif.config import without_absent
     return without_absent({"model": OmegaConf.to_container(cfg.model, resolve=True)})["model"]
 
@@ -197,14 +196,14 @@ def _train_key(cfg) -> dict:
 
 def _meta(cfg, in_ch, mc, key) -> dict:
     g = OmegaConf.to_container(cfg.data.grid, resolve=True)
-    meta = {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": mc["heads"], "grid": g,
+    from drif.config import without_absent
+    heads = without_absent({"model": {"heads": copy.deepcopy(mc["heads"])}})["model"]["heads"]   # hidden at 32 left out
+    meta = {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": heads, "grid": g,
             "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
     if mc.get("blind"):
         meta["blind"] = sorted(mc["blind"])
     if mc.get("dense_stride", FULL_RES) != FULL_RES:
         meta["dense_stride"] = mc["dense_stride"]
-    if mc.get("dense_hidden", HIDDEN) != HIDDEN:
-        meta["dense_hidden"] = mc["dense_hidden"]
     return meta
 
 

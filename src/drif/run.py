@@ -49,9 +49,11 @@ def validate(cfg: DictConfig) -> None:
     if int(cfg.model.dense_stride) < 1:
         raise ConfigError(f"model.dense_stride={cfg.model.dense_stride}: the dense heads' stride must be 1 (full "
                           "resolution) or more; set scale.dense_stride")
-    if int(cfg.model.dense_hidden) < 1:
-        raise ConfigError(f"model.dense_hidden={cfg.model.dense_hidden}: the dense heads need at least one channel; "
-                          "32 is the default")
+    for name in ("aux", "static", "risk"):
+        head = cfg.model.heads[name]
+        if head is not None and int(head.hidden) < 1:
+            raise ConfigError(f"model.heads.{name}.hidden={head.hidden}: a dense head needs at least one channel; "
+                              "32 is the default")
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:

@@ -65,8 +65,7 @@ class DRiFAgent(Agent):
             meta = json.load(f)["config"]
         self.meta = meta
         self.model = DRiFModel(meta["in_ch"], meta["ego_dim"], meta["encoder"], meta["heads"],
-                                blind=meta.get("blind"), dense_stride=meta.get("dense_stride", 1),
-                                dense_hidden=meta.get("dense_hidden", 32))
+                                blind=meta.get("blind"), dense_stride=meta.get("dense_stride", 1))
         self.model.load_state_dict(torch.load(ckpt, map_location=device, weights_only=False)["model"])
         self.model.eval().to(device)
         self.device = device
