@@ -4,8 +4,10 @@ batches of the same shape, and model inference time per closed-loop step.
     python bench/bench_train.py --labels cache/labels/<id>     # a built label cache
     python bench/bench_train.py                                 # builds a small one first (smoke data)
 
-Prints samples/s for both and their ratio (target: loader/synthetic >= 0.9), and the median
-ms per closed-loop inference step (batch 1, CPU, one thread as in the evaluation workers).
+Prints samples/s for both and their ratio (target: loader/synthetic >= 0.9), the stage-2 rate
+of each model variant (``--variants``: config overrides; by default the default model, the dense
+heads at half resolution, and static and risk heads 16 channels wide), and the median ms per
+closed-loop inference step (batch 1, CPU, one thread as in the evaluation workers).
 """
 import argparse
 import os
@@ -24,13 +26,13 @@ from drif.losses import compute_losses  # noqa: E402
 from drif.train import to_torch  # noqa: E402
 
 
-def _model(frames, in_ch, dense_stride=None):
+def _model(frames, in_ch, overrides: str = ""):
+    """The default ``drif`` model with ``overrides`` (space-separated, e.g. ``scale.dense_stride=2``)."""
     from hydra import compose, initialize_config_dir
     from drif.pipeline import build_model
     from drif.run import CONF_DIR  # noqa: F401  (registers the config schema)
     with initialize_config_dir(config_dir=os.path.abspath(os.path.join(ROOT, "conf")), version_base="1.3"):
-        over = ["+ablation=drif", f"data.frames={frames}"] + ([] if dense_stride is None else [f"scale.dense_stride={dense_stride}"])
-        cfg = compose(config_name="config", overrides=over)
+        cfg = compose(config_name="config", overrides=["+ablation=drif", f"data.frames={frames}"] + overrides.split())
     return build_model(cfg, in_ch)
 
 
@@ -54,8 +56,10 @@ def main():
     ap.add_argument("--labels")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--batches", type=int, default=30)
-    ap.add_argument("--dense-stride", type=int, nargs="+", default=[1, 2],
-                    help="the dense heads' strides to time (every scale uses 1; the first is the loader check's)")
+    ap.add_argument("--variants", nargs="+", default=["", "scale.dense_stride=2",
+                                                      "model.heads.static.hidden=16 model.heads.risk.hidden=16"],
+                    help="model variants to time, each a string of config overrides ('' = the default model, "
+                         "which the loader check uses)")
     a = ap.parse_args()
     torch.set_num_threads(2)
     if a.labels is None:
@@ -68,8 +72,8 @@ def main():
                                      "cache/labels", progress=False)
     data = CachedFrames(a.labels)
     in_ch = data.c
-    models = {s: _model(in_ch - 6, in_ch, s) for s in a.dense_stride}
-    model, mc = models[a.dense_stride[0]]
+    models = {v: _model(in_ch - 6, in_ch, v) for v in a.variants}
+    model, mc = models[a.variants[0]]
     rng = np.random.default_rng(0)
     order = rng.permutation(len(data))
 
@@ -85,14 +89,16 @@ def main():
     rate(model, mc["heads"], data.grid, syn, 3)                  # warm-up
     r_syn = statistics.median(rate(model, mc["heads"], data.grid, syn, a.batches) for _ in range(3))
     r_real = statistics.median(rate(model, mc["heads"], data.grid, real, a.batches) for _ in range(3))
-    print(f"training samples/s (dense_stride {a.dense_stride[0]}): loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, "
+    print(f"training samples/s ({a.variants[0] or 'default model'}): loader {r_real:.0f}, in-memory synthetic {r_syn:.0f}, "
           f"ratio {r_real / r_syn:.2f} (target >= 0.9)")
     rates = {}
-    for s, (m, c) in models.items():                          # the dense heads' stride, on the same batches
+    for v, (m, c) in models.items():                          # each variant on the same batches
         rate(m, c["heads"], data.grid, syn, 3)
-        rates[s] = statistics.median(rate(m, c["heads"], data.grid, syn, a.batches) for _ in range(3))
-    print("synthetic samples/s by dense_stride: " + ", ".join(f"{s}: {r:.0f}" for s, r in rates.items())
-          + (f"; ratio {rates[a.dense_stride[-1]] / rates[a.dense_stride[0]]:.2f}" if len(rates) > 1 else ""))
+        rates[v] = statistics.median(rate(m, c["heads"], data.grid, syn, a.batches) for _ in range(3))
+    base = rates[a.variants[0]]
+    print("stage-2 step, synthetic samples/s by model variant (ratio to the first):")
+    for v, r in rates.items():
+        print(f"  {r:6.0f}  {r / base:5.2f}x  {v or 'default model'}")
     torch.set_num_threads(1)
     model.eval()
     x = fixed[0]
