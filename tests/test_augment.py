@@ -93,6 +93,8 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c["model"].pop("blind")
     c["model"].pop("dense_stride")
     c["scale"].pop("dense_stride")
+    for head in ("aux", "static", "risk"):
+        c["model"]["heads"][head].pop("hidden")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
