@@ -221,7 +221,6 @@ def test_dense_stride_is_in_the_stage1_key_model_key_and_checkpoint_meta_unless_
         assert _compose("+ablation=drif", f"scale={scale}").model.dense_stride == 1
 
 
-
 def test_a_dense_heads_width_is_in_the_stage1_key_model_key_checkpoint_meta_and_agent_unless_it_is_32(tmp_path):
     import json
     from drif.agents.drif_agent import DRiFAgent

@@ -63,7 +63,7 @@ def stage1_key(cfg, dataset_id: str) -> dict:
            "seed": c["seed"], "loss_weights_aux": c["train"]["loss_weights"].get("aux", 1.0)}
     if c["model"].get("blind"):                    # absent when unset: older stage-1 keys stay valid
         key["blind"] = sorted(c["model"]["blind"])
-    if c["model"].get("dense_stride", FULL_RES) != FULL_RES:   # likewise at full resolution
+    if "dense_stride" in c["model"]:               # without_absent dropped it at full resolution
         key["dense_stride"] = c["model"]["dense_stride"]
     return key
 
@@ -197,13 +197,13 @@ def _train_key(cfg) -> dict:
 def _meta(cfg, in_ch, mc, key) -> dict:
     g = OmegaConf.to_container(cfg.data.grid, resolve=True)
     from drif.config import without_absent
-    heads = without_absent({"model": {"heads": copy.deepcopy(mc["heads"])}})["model"]["heads"]   # hidden at 32 left out
-    meta = {"in_ch": in_ch, "ego_dim": 11, "encoder": mc["encoder"], "heads": heads, "grid": g,
+    m = without_absent({"model": copy.deepcopy(mc)})["model"]   # keys at their "as before" value left out
+    meta = {"in_ch": in_ch, "ego_dim": 11, "encoder": m["encoder"], "heads": m["heads"], "grid": g,
             "frames": int(cfg.data.frames), "stride": int(cfg.data.stride), "seed": int(cfg.seed), "key": key}
-    if mc.get("blind"):
-        meta["blind"] = sorted(mc["blind"])
-    if mc.get("dense_stride", FULL_RES) != FULL_RES:
-        meta["dense_stride"] = mc["dense_stride"]
+    if m.get("blind"):
+        meta["blind"] = sorted(m["blind"])
+    if "dense_stride" in m:
+        meta["dense_stride"] = m["dense_stride"]
     return meta
 
 
