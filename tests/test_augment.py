@@ -95,6 +95,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c["scale"].pop("dense_stride")
     for head in ("aux", "static", "risk"):
         c["model"]["heads"][head].pop("hidden")
+    c["model"]["heads"]["plan"].pop("decoder")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")

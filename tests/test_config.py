@@ -181,3 +181,10 @@ def test_a_dense_head_without_channels_fails_before_anything_runs():
     with pytest.raises(ConfigError, match="model.heads.risk.hidden=0"):
         validate(cfg)
     validate(_compose("scale=smoke", "+ablation=wo_risk"))                 # a removed head has no width to check
+
+
+def test_an_unknown_plan_decoder_fails_before_anything_runs():
+    cfg = _compose("scale=smoke", "model.heads.plan.decoder=transformer")
+    with pytest.raises(ConfigError, match="model.heads.plan.decoder='transformer'.*mlp, gru"):
+        validate(cfg)
+    validate(_compose("scale=smoke", "model.heads.plan.decoder=gru"))

@@ -242,3 +242,34 @@ def test_a_dense_heads_width_is_in_the_stage1_key_model_key_checkpoint_meta_and_
     (tmp_path / "config.json").write_text(json.dumps({"config": meta, "digest": "t"}))
     agent = DRiFAgent(str(tmp_path / "final.pt"))
     assert agent.model.static.post.in_channels == 16 and agent.model.risk.post.in_channels == 8
+
+
+def test_the_gru_decoder_steps_towards_the_navigation_point_and_is_keyed_unless_mlp(tmp_path):
+    import json
+    from drif.agents.drif_agent import DRiFAgent
+    from drif.model import EGO_FIELDS, DRiFModel
+    from drif.pipeline import _meta, _model_key
+    gru, mlp = _cfg("drif", "model.heads.plan.decoder=gru"), _cfg("drif")
+    assert mlp.model.heads.plan.decoder == "mlp"
+    assert stage1_key(gru, "d") == stage1_key(mlp, "d")                  # stage 1 has no planner
+    assert _model_key(gru)["heads"]["plan"]["decoder"] == "gru" and "decoder" not in _model_key(mlp)["heads"]["plan"]
+    m, mc = build_model(gru, in_ch=7)
+    assert hasattr(m, "plan_gru") and not hasattr(m, "plan_mlp")
+    assert not hasattr(build_model(mlp, in_ch=7)[0], "plan_gru")
+    meta = _meta(gru, 7, mc, {})
+    assert meta["heads"]["plan"]["decoder"] == "gru" and "decoder" not in _meta(mlp, 7, build_model(mlp, in_ch=7)[1], {})["heads"]["plan"]
+    bev, ego = torch.rand(2, 7, 80, 48), torch.zeros(2, 11)
+    m.eval()
+    with torch.no_grad():
+        a = m(bev, ego, outputs={"plan"})
+        ego2 = ego.clone()
+        ego2[:, EGO_FIELDS["nav"]] = torch.tensor([25.0, 10.0])
+        b = m(bev, ego2, outputs={"plan"})
+    assert a["waypoints"].shape == (2, 8, 2) and a["target_speed"].shape == (2,)
+    assert not torch.allclose(a["waypoints"], b["waypoints"])              # the nav point enters every step
+    torch.save({"model": m.state_dict()}, tmp_path / "final.pt")          # the agent rebuilds the decoder
+    (tmp_path / "config.json").write_text(json.dumps({"config": meta, "digest": "t"}))
+    assert hasattr(DRiFAgent(str(tmp_path / "final.pt")).model, "plan_gru")
+    with pytest.raises(ValueError, match="decoder 'rnn'"):
+        DRiFModel(7, 11, {"kind": "small_cnn"}, {"aux": None, "static": None, "risk": None,
+                                                 "plan": {"n_waypoints": 8, "decoder": "rnn"}})

@@ -72,6 +72,7 @@ class RiskHeadConfig:
 @dataclass
 class PlanHeadConfig:
     n_waypoints: int = 8
+    decoder: str = "mlp"              # mlp (the committed runs) | gru (TF++'s, steps towards the navigation point)
 
 
 @dataclass
@@ -162,7 +163,8 @@ class DrifConfig:
 #: made before it.
 ABSENT_AT = {"train.augment": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
-             "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32}
+             "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
+             "model.heads.plan.decoder": "mlp"}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

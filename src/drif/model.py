@@ -7,7 +7,9 @@ point, and four heads, each built only when its config is present.
            (the stage-1 model is the encoder and this head only; stage 2 adds the others)
     static: K-class map logits M_hat (H x W)
     risk:   scalar map R_hat_dyn (H x W)
-    plan:   T waypoints (+ target speed)
+    plan:   T waypoints (+ target speed), from the pooled F_t and the ego vector by an MLP
+            (decoder: mlp, the default) or by TF++'s GRU that steps towards the navigation
+            point (decoder: gru, beyond what the committed runs used)
 """
 from __future__ import annotations
 
@@ -89,6 +91,35 @@ class DenseHead(nn.Module):
 EGO_FIELDS = {"speed": [0], "accel": [1], "yaw_rate": [2], "command": list(range(3, 9)), "nav": [9, 10]}
 
 
+class GRUPlanner(nn.Module):
+    """TF++'s (TransFuser's) waypoint decoder: a latent from the pooled features and the ego
+    vector sets the GRU's state; each step takes the last waypoint and the vector from it to the
+    navigation point and adds an offset, so the plan is tied to the route by construction."""
+
+    def __init__(self, feat_dim: int, ego_dim: int, n_wp: int, hidden: int = 64):
+        super().__init__()
+        self.n_wp = n_wp
+        self.z = nn.Sequential(nn.Linear(feat_dim + ego_dim, 256), nn.ReLU(inplace=True))
+        self.h0 = nn.Linear(256, hidden)
+        self.cell = nn.GRUCell(4, hidden)
+        self.step = nn.Linear(hidden, 2)
+        self.speed = nn.Linear(256, 1)
+
+    def forward(self, feat, ego, nav):
+        z = self.z(torch.cat([feat, ego], 1))
+        h = self.h0(z)
+        x = feat.new_zeros(feat.shape[0], 2)
+        wps = []
+        for _ in range(self.n_wp):
+            h = self.cell(torch.cat([x, nav - x], 1), h)
+            x = x + self.step(h)
+            wps.append(x)
+        return torch.stack(wps, 1), self.speed(z)[:, 0]
+
+
+PLAN_DECODERS = ("mlp", "gru")
+
+
 class DRiFModel(nn.Module):
     def __init__(self, in_ch: int, ego_dim: int, encoder: dict, heads: dict, n_rays: int = 360,
                  blind: list | None = None, dense_stride: int = 1):
@@ -119,9 +150,15 @@ class DRiFModel(nn.Module):
         if "plan" in self.heads:
             t = heads["plan"].get("n_waypoints", 8)
             self.n_wp = t
+            self.decoder = heads["plan"].get("decoder", "mlp")
+            if self.decoder not in PLAN_DECODERS:
+                raise ValueError(f"model.heads.plan.decoder {self.decoder!r}: use one of {PLAN_DECODERS}")
             self.plan = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten())
-            self.plan_mlp = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True),
-                                          nn.Linear(256, 2 * t + 1))
+            if self.decoder == "mlp":
+                self.plan_mlp = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True),
+                                              nn.Linear(256, 2 * t + 1))
+            else:
+                self.plan_gru = GRUPlanner(16 * d, ego_dim, t)
 
     def forward(self, bev, ego, outputs=None):
         """The outputs of the heads named in ``outputs`` (default: every head the model has).
@@ -133,8 +170,11 @@ class DRiFModel(nn.Module):
         f = self.enc(bev, ego)
         out = {}
         if "plan" in want:
-            p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
-            out["waypoints"], out["target_speed"] = p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), p[:, -1]
+            if self.decoder == "mlp":
+                p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
+                out["waypoints"], out["target_speed"] = p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), p[:, -1]
+            else:
+                out["waypoints"], out["target_speed"] = self.plan_gru(self.plan(f), ego, ego[:, EGO_FIELDS["nav"]])
         if "static" in want:
             out["static"] = self.static(f, size)
         if "risk" in want:

@@ -54,6 +54,10 @@ def validate(cfg: DictConfig) -> None:
         if head is not None and int(head.hidden) < 1:
             raise ConfigError(f"model.heads.{name}.hidden={head.hidden}: a dense head needs at least one channel; "
                               "32 is the default")
+    from drif.model import PLAN_DECODERS
+    if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
+        raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
+                          f"{', '.join(PLAN_DECODERS)}")
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:
