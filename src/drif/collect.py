@@ -22,7 +22,7 @@ import json
 import os
 import time
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,24 @@ from drif.sensor import SensorConfig, cast_rays, scene_boxes
 DATA_VERSION = 1
 MAX_STOP_LINES = 4            # light / sign states per frame, padded with -1
 FIELDS = ("t", "ego", "speed", "accel", "yaw_rate", "command", "nav", "ranges", "lights", "n_agents")
+
+
+@dataclass
+class PerturbConfig:
+    """DART-style recovery data (beyond the paper, off by default; ``+perturb=dart``).
+
+    An expert never leaves the lane centre, so its log holds no frame from which a learner must
+    recover. While collecting, bursts of steering noise push the ego off its plan: a burst starts
+    with probability ``rate`` per second of driving, lasts 0.3 to ``max_s`` seconds and turns the
+    expert's waypoints by a random angle of ``min_deg`` to ``max_deg`` degrees (either side), so
+    the shared controller steers off. The expert then plans back from where it is, with the real
+    sensor view of the off-centre pose. The waypoint targets are the log's own future, so a
+    waypoint whose time span holds a perturbed tick is marked invalid and not trained on
+    (``drif.dataset.build_frame``); the frames inside and after a burst stay as inputs."""
+    rate: float = 0.1
+    min_deg: float = 5.0
+    max_deg: float = 20.0
+    max_s: float = 1.5
 
 
 @dataclass
@@ -43,13 +61,15 @@ class CollectConfig:
     max_range: float = 70.0
     scenarios: tuple | None = None   # restrict to these scenario types (None: all)
     workers: int = 0
+    perturb: PerturbConfig | None = None   # recovery data (None: the expert's own driving)
 
 
 def dataset_id(cfg: CollectConfig) -> str:
     c = dataclasses.asdict(cfg)
     c.pop("workers")
-    if c["scenarios"] is None:
-        c.pop("scenarios")
+    for key in ("scenarios", "perturb"):           # unset: the id of the datasets made before the key
+        if c[key] is None:
+            c.pop(key)
     c["version"] = DATA_VERSION
     return hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
 
@@ -62,9 +82,11 @@ class Recorder:
         self.rows = {k: [] for k in FIELDS}
         self.agents = []
         self.tick = 0
+        self.perturbed_ticks = []      # per tick: was the action applied after it perturbed
 
     def __call__(self, env, obs, out):
         k, self.tick = self.tick, self.tick + 1
+        self.perturbed_ticks.append(bool(out.get("perturbed", False)))
         if k % self.cfg.stride:
             return
         e = env.vehicle
@@ -91,7 +113,12 @@ class Recorder:
         r = self.rows
         objs = np.array([(o.position[0], o.position[1], o.heading, o.LENGTH, o.WIDTH) for o in env.road.objects],
                         np.float64).reshape(-1, 5)
-        return {
+        extra = {}
+        if self.cfg.perturb is not None:   # per frame: a perturbed action between it and the next frame
+            st, n = self.cfg.stride, len(r["t"])
+            flags = np.array(self.perturbed_ticks + [False] * (n * st - len(self.perturbed_ticks)), bool)
+            extra["perturbed"] = flags[:n * st].reshape(n, st).any(1)
+        return extra | {
             "t": np.array(r["t"], np.float32), "ego": np.array(r["ego"], np.float64).reshape(-1, 3),
             "speed": np.array(r["speed"], np.float32), "accel": np.array(r["accel"], np.float32),
             "yaw_rate": np.array(r["yaw_rate"], np.float32), "command": np.array(r["command"], np.int8),
@@ -103,16 +130,46 @@ class Recorder:
         }
 
 
+class Perturbed:
+    """The expert with DART-style steering bursts (see :class:`PerturbConfig`); ``act`` returns
+    the turned waypoints and ``perturbed=True`` while a burst lasts. Deterministic in the route."""
+    DT = 0.1
+
+    def __init__(self, agent, cfg: PerturbConfig, seed: int = 0):
+        self.agent, self.cfg, self.seed = agent, cfg, seed
+        self.name, self.privileged = agent.name, agent.privileged
+
+    def reset(self, route) -> None:
+        self.agent.reset(route)
+        self.rng = np.random.default_rng([self.seed, int(route["id"]), 17])
+        self.left, self.angle = 0, 0.0
+
+    def act(self, obs, privileged=None):
+        out = dict(self.agent.act(obs, privileged))
+        c = self.cfg
+        if self.left == 0 and self.rng.random() < c.rate * self.DT:
+            self.left = int(round(self.rng.uniform(0.3, c.max_s) / self.DT))
+            self.angle = float(np.deg2rad(self.rng.uniform(c.min_deg, c.max_deg)) * self.rng.choice([-1.0, 1.0]))
+        out["perturbed"] = self.left > 0
+        if self.left > 0:
+            self.left -= 1
+            ca, sa = np.cos(self.angle), np.sin(self.angle)
+            wp = np.asarray(out["waypoints"], float)
+            out["waypoints"] = wp @ np.array([[ca, sa], [-sa, ca]])
+        return out
+
+
 def collect_route(route: dict, cfg: CollectConfig) -> dict:
     from drif.agents.expert import Expert
     from drif.evaluate import run_route
     rec = Recorder(cfg)
+    make = Expert if cfg.perturb is None else functools.partial(Perturbed, Expert(), cfg.perturb, cfg.seed)
     holder = {}
 
     def on_tick(env, obs, out):
         holder["env"] = env
         rec(env, obs, out)
-    log = run_route(route, Expert, on_tick=on_tick)
+    log = run_route(route, make, on_tick=on_tick)
     if log.get("error") or "env" not in holder:
         raise RuntimeError(f"collection of route {route['id']} failed: {log.get('error')}")
     return {"route": route, "arrays": rec.arrays(holder["env"]), "status": log}

@@ -11,6 +11,7 @@ from typing import Dict, List, Optional
 from hydra.core.config_store import ConfigStore
 
 from drif.augment import AugmentConfig
+from drif.collect import PerturbConfig
 from drif.sensor import GridConfig
 
 AGENTS = ("drif", "expert", "sanity_stop", "sanity_cruise")
@@ -42,6 +43,7 @@ class DataConfig:
     grid: GridConfig = field(default_factory=lambda: GridConfig(res=1.0))   # 1 m cells for CPU training
     val_fraction: float = 0.1
     workers: int = 0
+    perturb: Optional[PerturbConfig] = None   # DART-style recovery data while collecting: +perturb=dart
 
 
 @dataclass
@@ -161,7 +163,7 @@ class DrifConfig:
 #: Keys added after runs were committed -> the value that means "as before": at that value they
 #: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
 #: made before it.
-ABSENT_AT = {"train.augment": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
+ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
              "model.heads.plan.decoder": "mlp"}

@@ -73,6 +73,8 @@ class RouteFrames:
         starts = np.concatenate([[0], np.cumsum(self.n_agents)])
         self.agents = [ag[starts[i]:starts[i + 1]] for i in range(n)]
         self.objects = arrays["objects"][o0:o0 + int(opr[k])]
+        # recovery data (drif.collect.PerturbConfig): a perturbed action between frame j and j+1
+        self.perturbed = arrays["perturbed"][f0:f0 + n] if "perturbed" in arrays else np.zeros(n, bool)
 
 
 def _boxes(agents: np.ndarray, objects: np.ndarray) -> np.ndarray:
@@ -128,7 +130,10 @@ def build_frame(fr: RouteFrames, i: int, cfg: FrameConfig, with_targets: bool = 
     idx = np.minimum(i + step * np.arange(1, cfg.n_waypoints + 1), fr.n - 1)
     fut = fr.ego[idx]
     wp = to_ego(fut[:, :2], pose).astype(np.float32)
-    valid = (i + step * np.arange(1, cfg.n_waypoints + 1) <= fr.n - 1).astype(np.float32)
+    valid = i + step * np.arange(1, cfg.n_waypoints + 1) <= fr.n - 1
+    # a waypoint reached through a perturbed action is the noise's, not the expert's: not a target
+    hit = np.cumsum(np.concatenate([fr.perturbed[i:], np.zeros(step * cfg.n_waypoints, bool)]))
+    valid = (valid & (hit[step * np.arange(1, cfg.n_waypoints + 1) - 1] == 0)).astype(np.float32)
     ego_fut = np.concatenate([wp, (fut[:, 2:3] - pose[2])], 1)
     # agents' futures by id (hold the last pose once an agent leaves)
     cur = fr.agents[i]

@@ -97,7 +97,10 @@ def artifacts(cfg) -> dict:
     from drif.collect import CollectConfig, dataset_id
     from drif.dataset import cache_id
     cache = cfg.paths.cache
-    ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers))
+    from drif.collect import PerturbConfig
+    pert = None if cfg.data.perturb is None else PerturbConfig(**OmegaConf.to_container(cfg.data.perturb, resolve=True))
+    ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers),
+                         perturb=pert)
     did = dataset_id(ccfg)
     dataset = os.path.join(cache, "datasets", did)
     fcfg = frame_config(cfg)
