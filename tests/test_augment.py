@@ -88,6 +88,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     cfg = _compose("+ablation=drif", "blind=none", "scale.dense_stride=1")
     c = OmegaConf.to_container(cfg, resolve=True)
     c["train"].pop("augment")
+    c["data"].pop("perturb")
     c["agent"].pop("checkpoint")
     c["agent"].pop("creep")
     c["model"].pop("blind")

@@ -188,3 +188,15 @@ def test_an_unknown_plan_decoder_fails_before_anything_runs():
     with pytest.raises(ConfigError, match="model.heads.plan.decoder='transformer'.*mlp, gru"):
         validate(cfg)
     validate(_compose("scale=smoke", "model.heads.plan.decoder=gru"))
+
+
+def test_recovery_data_is_its_own_dataset_and_stage1_and_leaves_the_default_alone():
+    from drif.pipeline import artifacts
+    from drif.run import config_hash
+    dart, plain = _compose("+ablation=drif", "+perturb=dart"), _compose("+ablation=drif")
+    validate(dart)
+    a, b = artifacts(dart), artifacts(plain)
+    assert a["collect"].perturb.rate == dart.data.perturb.rate and b["collect"].perturb is None
+    assert a["dataset_id"] != b["dataset_id"] == "0e292ec9a8af"
+    assert a["stage1"] != b["stage1"] and a["labels"] != b["labels"]
+    assert config_hash(dart) != config_hash(plain)

@@ -107,3 +107,34 @@ def test_cached_frames_without_aux_are_the_same_frames_minus_the_aux_targets(tin
         a, b = full[k], lean[k]
         assert "aux" in a and "aux" not in b and set(a) - set(b) == {"aux"}
         assert all(np.array_equal(a[f], b[f]) for f in b)
+
+
+def test_recovery_perturbations_are_flagged_deterministic_and_keep_the_default_id():
+    """DART-style collection (+perturb=dart): bursts turn the expert's waypoints, every frame says
+    whether a perturbed action follows it, a waypoint reached through one is no target, and the
+    unperturbed collection keeps its id and its fields (the committed runs' dataset id)."""
+    from drif.collect import PerturbConfig, collect_route
+    from drif.dataset import RouteFrames, build_frame
+    from drif.sim.routes import make_suite
+    assert dataset_id(CollectConfig()) == "0e292ec9a8af"                 # the default data, as committed
+    pert = CollectConfig(n_routes=1, stride=2, perturb=PerturbConfig(rate=0.5))
+    assert dataset_id(pert) != dataset_id(CollectConfig(n_routes=1, stride=2))
+    route = next(r for r in make_suite(0, 14, split="train") if r["scenario"] == "SlowTruck")
+    clean = collect_route(route, CollectConfig(n_routes=1, stride=2))["arrays"]
+    a, b = collect_route(route, pert)["arrays"], collect_route(route, pert)["arrays"]
+    assert "perturbed" not in clean and all(np.array_equal(a[k], b[k]) for k in a)
+    p = a["perturbed"]
+    assert p.dtype == bool and len(p) == len(a["t"]) and 0 < p.sum() < len(p)
+    n = min(len(a["t"]), len(clean["t"]))
+    assert not np.allclose(a["ego"][:n, 1], clean["ego"][:n, 1])      # the noise moved the ego
+    # frames of the perturbed route: waypoint k is valid iff no perturbed action lies before it
+    arrays = dict(a, routes=[route], frames_per_route=np.array([len(a["t"])]),
+                  agents_per_route=np.array([len(a["agents"])]), objects_per_route=np.array([len(a["objects"])]))
+    fr = RouteFrames(arrays, 0)
+    cfg = FrameConfig(grid=GridConfig(res=2.0), sensor=SensorConfig(frames=1))
+    step = int(round(cfg.waypoint_dt / float(fr.t[1] - fr.t[0])))
+    first = int(np.argmax(p))
+    i = max(0, first - 3 * step)                    # three waypoints before the first burst
+    valid = build_frame(fr, i, cfg)["waypoints_valid"]
+    expect = [(i + step * k <= fr.n - 1) and not p[i:i + step * k].any() for k in range(1, cfg.n_waypoints + 1)]
+    assert valid.tolist() == [float(e) for e in expect] and valid[:3].all() and not valid[3:].any()
