@@ -16,6 +16,13 @@ Approximations (documented, not hidden): the sensor rays still start at the true
 free-space channel is shifted with the rest rather than re-cast; the auxiliary range target is
 rotated by whole rays and not re-cast for the shift. The paper trains without augmentation;
 drif uses it only when ``train.augment`` is set (``python -m drif.run +augment=shift_rotate``).
+
+Measured (results/recovery/README.md): a planner trained with it recovers from these synthetic
+shifts but not from a real offset. On a closed-loop frame 1.07 m off the lane centre its second
+waypoint corrected by -0.01 m, while the same frame shifted here by 1 m either way gave
++0.62 / -0.72 m: the moved frames carry their own tell (the free-space fan no longer starts at
+the ego), and the model reads that instead of the lane. ``drif.collect.PerturbConfig`` logs real
+off-centre frames instead (``+perturb=dart``).
 """
 from __future__ import annotations
 
