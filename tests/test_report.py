@@ -81,6 +81,10 @@ def test_claim_intervals_cover_seed_to_seed_variation():
     assert ci > 10.0 and verdict((m, ci, n, seeds)) != "supported"
     one = {"a": {0: runs["a"][0]}, "b": {0: runs["b"][0]}}
     assert paired(one, "a", "b", "DS")[3] == 1 and verdict(paired(one, "a", "b", "DS")) == "supported"
+    from drif.report import paired_cells
+    ds, sr = paired_cells(one, "a", "b", ("DS", "SR"))
+    assert ds == f"+12.00 ± {paired(one, 'a', 'b', 'DS')[1]:.2f}" and sr.startswith("+0.00")
+    assert paired_cells(one, "a", "missing") == ["--", "--", "--"]      # a row without runs: cells marked
 
 
 def test_runs_outside_the_papers_tables_get_their_own_table(tmp_path):

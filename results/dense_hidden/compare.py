@@ -17,7 +17,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from drif.report import load_runs, paired  # noqa: E402
+from drif.report import load_runs, paired_cells  # noqa: E402
 
 
 def stage1_f1(provenance: dict, cache: str) -> str:
@@ -52,10 +52,7 @@ def main(cache: str = os.path.join(ROOT, "cache")):
         sub = {k: runs[k] for k in (name, "drif_full_res")}
         for seeds in [[s] for s in sorted(runs[name])] + ([sorted(runs[name])] if len(runs[name]) > 1 else []):
             part = {k: {s: v[s] for s in seeds if s in v} for k, v in sub.items()}
-            cells = []
-            for metric in ("DS", "SR", "CRoute"):
-                res = paired(part, name, "drif_full_res", metric)
-                cells.append("--" if res is None else f"{res[0]:+.2f} ± {res[1]:.2f}")
+            cells = paired_cells(part, name, "drif_full_res")
             print(f"| `{name}` − `drif_full_res` | {','.join(map(str, seeds))} | " + " | ".join(cells) + " |")
 
 

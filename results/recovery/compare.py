@@ -18,7 +18,7 @@ sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import numpy as np  # noqa: E402
 
-from drif.report import load_runs, paired  # noqa: E402
+from drif.report import load_runs, paired_cells  # noqa: E402
 
 JUNCTIONS = ("MinorRoadEntry", "RoundaboutYield", "SignalizedJunction", "StopSign")
 ORDER = ("drif_full_res", "drif_gru", "drif_gru_aug", "drif_dart", "drif_dart_gru")
@@ -63,10 +63,7 @@ def main():
         seeds_all = sorted(set(runs[name]) & set(control))
         for seeds in [[s] for s in seeds_all] + ([seeds_all] if len(seeds_all) > 1 else []):
             part = {k: {s: runs[k][s] for s in seeds} for k in (name, "drif_full_res")}
-            cells = []
-            for metric in ("DS", "SR", "CRoute"):
-                res = paired(part, name, "drif_full_res", metric)
-                cells.append("--" if res is None else f"{res[0]:+.2f} ± {res[1]:.2f}")
+            cells = paired_cells(part, name, "drif_full_res")
             print(f"| `{name}` − `drif_full_res` | {','.join(map(str, seeds))} | " + " | ".join(cells) + " |")
 
 

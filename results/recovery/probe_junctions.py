@@ -34,27 +34,34 @@ def lateral_at(wp, s) -> float:
     return float(np.interp(s, arc(wp), poly[:, 1]))
 
 
+def shadow_drive(agent, route, drive: str):
+    """Drive ``route`` with the expert (``drive="expert"``) or the checkpoint (``"learned"``),
+    asking the other for its plan on every state; yields (env, obs, learned plan, expert plan)."""
+    expert = Expert()
+    env = DrifEnv(config={"route": route, "sensor": agent.sensor})
+    agent.reset(route)
+    expert.reset(route)
+    ctl, obs, done = Controller(), env.initial_obs, False
+    while not done:
+        learned = agent.act(obs)
+        e = expert.act(obs, env.privileged())
+        yield env, obs, learned["waypoints"], np.asarray(e["waypoints"], float)
+        use = e if drive == "expert" else learned
+        obs, _, done, _, _ = env.step(ctl(use["waypoints"], env.vehicle.speed, use.get("target_speed")))
+
+
 def main(suite, ckpt, per_type=2):
     torch.set_num_threads(1)
     agent, routes = DRiFAgent(ckpt), read_suite(suite)
     for scen in JUNCTIONS:
         rows = []
         for route in [r for r in routes if r["scenario"] == scen][:int(per_type)]:
-            expert = Expert()
-            env = DrifEnv(config={"route": route, "sensor": agent.sensor})
-            agent.reset(route)
-            expert.reset(route)
-            ctl, obs, done = Controller(), env.initial_obs, False
-            while not done:
-                plan = agent.act(obs)["waypoints"]
-                e = expert.act(obs, env.privileged())
-                ew = np.asarray(e["waypoints"], float)
+            for env, obs, plan, ew in shadow_drive(agent, route, "expert"):
                 ey = float(ew[-1, 1])
                 if abs(ey) > 1.0:
                     at = min(arc(plan)[-1], arc(ew)[-1])
                     rows.append((np.sign(ey), np.sign(plan[-1, 1]), np.sign(obs["nav_point"][1]),
                                  lateral_at(ew, at), lateral_at(plan, at)))
-                obs, _, done, _, _ = env.step(ctl(e["waypoints"], env.vehicle.speed, e.get("target_speed")))
         a = np.array(rows)
         print(f"{scen:20s} ticks {len(a):4d}: planned side = expert's {np.mean(a[:, 1] == a[:, 0]):.2f}, "
               f"nav point's side = expert's {np.mean(a[:, 2] == a[:, 0]):.2f}, planned side = nav point's "

@@ -106,6 +106,16 @@ def paired(runs, better: str, worse: str, metric: str):
     return float(d.mean()), float(ci), len(d), len(per_seed)
 
 
+def paired_cells(runs, better: str, worse: str, metrics=("DS", "SR", "CRoute")) -> list[str]:
+    """``paired`` for each metric, formatted "+m ± ci" ("--" where missing): the comparison
+    rows of the experiment folders' compare.py."""
+    cells = []
+    for metric in metrics:
+        res = paired(runs, better, worse, metric)
+        cells.append("--" if res is None else f"{res[0]:+.2f} ± {res[1]:.2f}")
+    return cells
+
+
 def verdict(res) -> str:
     if res is None:
         return "missing"
