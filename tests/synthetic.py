@@ -25,3 +25,13 @@ def items(n: int, in_ch: int, grid: GridConfig | None = None, seed: int = 0) -> 
             "risk_labels": rng.integers(-1, 2, 1000).astype(np.int64), "risk_scalar": rng.random(300).astype(np.float32),
         })
     return out
+
+
+def route_frames(route: dict, arrays: dict):
+    """``drif.dataset.RouteFrames`` of one route from ``collect_route(...)["arrays"]``, as if it
+    were the only route of a shard."""
+    from drif.dataset import RouteFrames
+    arrays = dict(arrays, routes=[route])
+    for k, c in (("frames_per_route", "t"), ("agents_per_route", "agents"), ("objects_per_route", "objects")):
+        arrays[k] = np.array([len(arrays[c])])
+    return RouteFrames(arrays, 0)

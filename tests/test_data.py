@@ -5,6 +5,7 @@ import os
 import numpy as np
 import pytest
 
+import synthetic
 from drif.collect import CollectConfig, ShardError, collect, dataset_id, load_shard, read_manifest
 from drif.dataset import FrameConfig, ShardDataset
 from drif.labels import MapRaster
@@ -114,7 +115,7 @@ def test_recovery_perturbations_are_flagged_deterministic_and_keep_the_default_i
     whether a perturbed action follows it, a waypoint reached through one is no target, and the
     unperturbed collection keeps its id and its fields (the committed runs' dataset id)."""
     from drif.collect import PerturbConfig, collect_route
-    from drif.dataset import RouteFrames, build_frame
+    from drif.dataset import build_frame
     from drif.sim.routes import make_suite
     assert dataset_id(CollectConfig()) == "0e292ec9a8af"                 # the default data, as committed
     pert = CollectConfig(n_routes=1, stride=2, perturb=PerturbConfig(rate=0.5))
@@ -128,9 +129,7 @@ def test_recovery_perturbations_are_flagged_deterministic_and_keep_the_default_i
     n = min(len(a["t"]), len(clean["t"]))
     assert not np.allclose(a["ego"][:n, 1], clean["ego"][:n, 1])      # the noise moved the ego
     # frames of the perturbed route: waypoint k is valid iff no perturbed action lies before it
-    arrays = dict(a, routes=[route], frames_per_route=np.array([len(a["t"])]),
-                  agents_per_route=np.array([len(a["agents"])]), objects_per_route=np.array([len(a["objects"])]))
-    fr = RouteFrames(arrays, 0)
+    fr = synthetic.route_frames(route, a)
     cfg = FrameConfig(grid=GridConfig(res=2.0), sensor=SensorConfig(frames=1))
     step = int(round(cfg.waypoint_dt / float(fr.t[1] - fr.t[0])))
     first = int(np.argmax(p))

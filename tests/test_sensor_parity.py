@@ -4,9 +4,10 @@ ego vector and, up to the sensor noise (drawn from different streams), the same 
 import numpy as np
 
 import drif.collect as C
+import synthetic
 import drif.evaluate as ev
 from drif.agents.expert import Expert
-from drif.dataset import FrameConfig, RouteFrames, build_frame
+from drif.dataset import FrameConfig, build_frame
 from drif.sensor import GridConfig, SensorConfig
 from drif.sim.routes import make_suite
 
@@ -26,11 +27,7 @@ def test_online_sensor_matches_the_training_features(monkeypatch):
             on_tick(env, obs, out)
         return real(r, Sensing, on_tick=tick)
     monkeypatch.setattr(ev, "run_route", run_route)
-    arrays = dict(C.collect_route(route, C.CollectConfig(n_routes=1, stride=2))["arrays"])
-    for k, c in (("frames_per_route", "t"), ("agents_per_route", "agents"), ("objects_per_route", "objects")):
-        arrays[k] = np.array([len(arrays[c])])
-    arrays["routes"] = [route]
-    fr = RouteFrames(arrays, 0)
+    fr = synthetic.route_frames(route, C.collect_route(route, C.CollectConfig(n_routes=1, stride=2))["arrays"])
     fc = FrameConfig(grid=grid, sensor=sc)
     agree = []
     for i in range(3, fr.n, 7):

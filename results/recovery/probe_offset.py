@@ -13,10 +13,10 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import torch  # noqa: E402
 
 from drif.agents.drif_agent import DRiFAgent  # noqa: E402
-from drif.augment import move_binary, move_points, source_cells  # noqa: E402
 from drif.control import Controller  # noqa: E402
 from drif.sim.env import DrifEnv  # noqa: E402
 from drif.sim.routes import read_suite  # noqa: E402
+from probe_shift import move_inputs  # noqa: E402
 
 
 def main(suite, ckpt, ticks=(360, 380, 400)):
@@ -35,9 +35,7 @@ def main(suite, ckpt, ticks=(360, 380, 400)):
             print(f"tick {t}: real offset {lat[0]:+.2f} m, nav point {obs['nav_point'].round(2)}; "
                   f"planned y wp1 {w[1, 1]:+.2f} wp3 {w[3, 1]:+.2f}")
             for dy in (-1.0, 1.0):
-                bev = move_binary(obs["bev"], source_cells(grid, dy, 0.0), grid, dy, 0.0)
-                ego = obs["ego_vec"].copy()
-                ego[-2:] = move_points(ego[-2:], dy, 0.0)
+                bev, ego = move_inputs(obs["bev"], obs["ego_vec"], grid, dy)
                 with torch.inference_mode():
                     w = agent.model(torch.as_tensor(bev[None]), torch.as_tensor(ego[None]), outputs={"plan"})["waypoints"][0]
                 print(f"   the same frame moved by dy {dy:+.1f}: planned y wp1 {w[1, 1]:+.2f} wp3 {w[3, 1]:+.2f}")

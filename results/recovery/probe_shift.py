@@ -17,11 +17,15 @@ from drif.augment import move_binary, move_points, source_cells  # noqa: E402
 from drif.dataset import CachedFrames  # noqa: E402
 
 
+def move_inputs(bev, ego, grid, dy):
+    """The BEV and ego vector seen from ``dy`` metres to the side, as drif.augment moves them."""
+    ego = np.array(ego, np.float32)
+    ego[-2:] = move_points(ego[-2:], dy, 0.0)          # the navigation point is the ego vector's tail
+    return move_binary(bev, source_cells(grid, dy, 0.0), grid, dy, 0.0), ego
+
+
 def shifted(item, grid, dy):
-    cells = source_cells(grid, dy, 0.0)
-    ego = np.array(item["ego"], np.float32)
-    ego[-2:] = move_points(ego[-2:], dy, 0.0)
-    return move_binary(item["bev"], cells, grid, dy, 0.0), ego, move_points(item["waypoints"], dy, 0.0)
+    return *move_inputs(item["bev"], item["ego"], grid, dy), move_points(item["waypoints"], dy, 0.0)
 
 
 def main(labels, *ckpts, n=400):

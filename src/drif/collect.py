@@ -22,7 +22,7 @@ import json
 import os
 import time
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -116,8 +116,9 @@ class Recorder:
         extra = {}
         if self.cfg.perturb is not None:   # per frame: a perturbed action between it and the next frame
             st, n = self.cfg.stride, len(r["t"])
-            flags = np.array(self.perturbed_ticks + [False] * (n * st - len(self.perturbed_ticks)), bool)
-            extra["perturbed"] = flags[:n * st].reshape(n, st).any(1)
+            flags = np.zeros(n * st, bool)            # the last frame's stride may be cut short
+            flags[:len(self.perturbed_ticks)] = self.perturbed_ticks
+            extra["perturbed"] = flags.reshape(n, st).any(1)
         return extra | {
             "t": np.array(r["t"], np.float32), "ego": np.array(r["ego"], np.float64).reshape(-1, 3),
             "speed": np.array(r["speed"], np.float32), "accel": np.array(r["accel"], np.float32),
@@ -133,10 +134,10 @@ class Recorder:
 class Perturbed:
     """The expert with DART-style steering bursts (see :class:`PerturbConfig`); ``act`` returns
     the turned waypoints and ``perturbed=True`` while a burst lasts. Deterministic in the route."""
-    DT = 0.1
 
     def __init__(self, agent, cfg: PerturbConfig, seed: int = 0):
-        self.agent, self.cfg, self.seed = agent, cfg, seed
+        from drif.sim.env import DT                  # the simulator tick: one act per tick
+        self.agent, self.cfg, self.seed, self.dt = agent, cfg, seed, DT
         self.name, self.privileged = agent.name, agent.privileged
 
     def reset(self, route) -> None:
@@ -147,8 +148,8 @@ class Perturbed:
     def act(self, obs, privileged=None):
         out = dict(self.agent.act(obs, privileged))
         c = self.cfg
-        if self.left == 0 and self.rng.random() < c.rate * self.DT:
-            self.left = int(round(self.rng.uniform(0.3, c.max_s) / self.DT))
+        if self.left == 0 and self.rng.random() < c.rate * self.dt:
+            self.left = int(round(self.rng.uniform(0.3, c.max_s) / self.dt))
             self.angle = float(np.deg2rad(self.rng.uniform(c.min_deg, c.max_deg)) * self.rng.choice([-1.0, 1.0]))
         out["perturbed"] = self.left > 0
         if self.left > 0:

@@ -127,13 +127,15 @@ def build_frame(fr: RouteFrames, i: int, cfg: FrameConfig, with_targets: bool = 
         return out
     # future ego poses (expert trajectory, from the log), in the current ego frame
     step = max(1, int(round(cfg.waypoint_dt / stride_t)))
-    idx = np.minimum(i + step * np.arange(1, cfg.n_waypoints + 1), fr.n - 1)
+    ks = step * np.arange(1, cfg.n_waypoints + 1)          # frames from i to each waypoint
+    idx = np.minimum(i + ks, fr.n - 1)
     fut = fr.ego[idx]
     wp = to_ego(fut[:, :2], pose).astype(np.float32)
-    valid = i + step * np.arange(1, cfg.n_waypoints + 1) <= fr.n - 1
     # a waypoint reached through a perturbed action is the noise's, not the expert's: not a target
-    hit = np.cumsum(np.concatenate([fr.perturbed[i:], np.zeros(step * cfg.n_waypoints, bool)]))
-    valid = (valid & (hit[step * np.arange(1, cfg.n_waypoints + 1) - 1] == 0)).astype(np.float32)
+    hit = np.zeros(ks[-1], bool)
+    ahead = fr.perturbed[i:i + ks[-1]]
+    hit[:len(ahead)] = ahead
+    valid = ((i + ks <= fr.n - 1) & ~np.logical_or.accumulate(hit)[ks - 1]).astype(np.float32)
     ego_fut = np.concatenate([wp, (fut[:, 2:3] - pose[2])], 1)
     # agents' futures by id (hold the last pose once an agent leaves)
     cur = fr.agents[i]

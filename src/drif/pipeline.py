@@ -94,10 +94,9 @@ def build_model(cfg, in_ch: int, ego_dim: int = 11, stage: int = 2):
 def artifacts(cfg) -> dict:
     """Where ``cfg``'s content-addressed training artifacts live (built or not): the collection
     config and dataset folder, the frame config and label-cache folder, the stage-1 key and folder."""
-    from drif.collect import CollectConfig, dataset_id
+    from drif.collect import CollectConfig, PerturbConfig, dataset_id
     from drif.dataset import cache_id
     cache = cfg.paths.cache
-    from drif.collect import PerturbConfig
     pert = None if cfg.data.perturb is None else PerturbConfig(**OmegaConf.to_container(cfg.data.perturb, resolve=True))
     ccfg = CollectConfig(n_routes=int(cfg.data.train_routes), stride=int(cfg.data.stride), workers=int(cfg.data.workers),
                          perturb=pert)
