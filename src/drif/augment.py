@@ -96,6 +96,8 @@ def augment_frame(item: dict, grid: GridConfig, rng: np.random.Generator, cfg: A
     out["bev"] = move_binary(item["bev"], cells, grid, dy, dyaw)
     out["static"] = move_raster(item["static"], cells, IGNORE)        # unknown, not "background"
     out["waypoints"] = move_points(item["waypoints"], dy, dyaw)
+    if "path" in item:
+        out["path"] = move_points(item["path"], dy, dyaw)
     ego = np.array(item["ego"], np.float32)
     ego[-2:] = move_points(ego[-2:], dy, dyaw)          # the navigation point is the ego vector's tail
     out["ego"] = ego

@@ -72,9 +72,18 @@ class RiskHeadConfig:
 
 
 @dataclass
+class PathConfig:
+    """TF++'s path checkpoints (drif.dataset.path_target): the plan head also predicts the expert's
+    future path every ``spacing`` m, and the controller steers along it (speed still from the plan)."""
+    n_points: int = 20
+    spacing: float = 1.0
+
+
+@dataclass
 class PlanHeadConfig:
     n_waypoints: int = 8
     decoder: str = "mlp"              # mlp (the committed runs) | gru (TF++'s, steps towards the navigation point)
+    path: Optional[PathConfig] = None  # +path=tfpp: steer along predicted path checkpoints (beyond the committed runs)
 
 
 @dataclass
@@ -166,7 +175,7 @@ class DrifConfig:
 ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
-             "model.heads.plan.decoder": "mlp"}
+             "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -1,6 +1,8 @@
-"""The shared controller: ego-frame waypoints (+ optional target speed) -> highway-env action.
+"""The shared controller: ego-frame waypoints (+ optional target speed, + optional path) -> highway-env action.
 
-Lateral: pure pursuit on the waypoint polyline. Longitudinal: PI control of speed, with a
+Lateral: pure pursuit on the waypoint polyline, or on the path checkpoints when the agent gives
+them (TF++: a path spaced in metres stays long while the ego stands or creeps, where time-spaced
+waypoints bunch at the ego and pure pursuit steers on a point a metre away, or not at all). Longitudinal: PI control of speed, with a
 full-brake mode near standstill. Expert and learned agents drive through this same controller,
 so they are judged by the same actuation (TF++ style).
 """
@@ -40,7 +42,7 @@ class Controller:
         pts = np.vstack([[0.0, 0.0], wp[:2]])
         return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).mean() / WAYPOINT_DT)
 
-    def __call__(self, waypoints, speed: float, target_speed: float | None = None) -> np.ndarray:
+    def __call__(self, waypoints, speed: float, target_speed: float | None = None, path=None) -> np.ndarray:
         c = self.cfg
         wp = np.asarray(waypoints, float).reshape(-1, 2)
         v_t = self.speed_from_waypoints(wp) if target_speed is None else float(target_speed)
@@ -55,7 +57,7 @@ class Controller:
         acc = float(np.clip(acc, c.a_min, c.a_max))
         # lateral: aim point at the look-ahead distance along the polyline
         ld = max(c.lookahead_min, c.lookahead_gain * speed)
-        poly = np.vstack([[0.0, 0.0], wp])
+        poly = np.vstack([[0.0, 0.0], wp if path is None else np.asarray(path, float).reshape(-1, 2)])
         seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
         cum = np.concatenate([[0.0], np.cumsum(seg)])
         if cum[-1] < 1.0:

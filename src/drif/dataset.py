@@ -161,6 +161,27 @@ def build_frame(fr: RouteFrames, i: int, cfg: FrameConfig, with_targets: bool = 
     return out
 
 
+def path_target(fr: RouteFrames, i: int, n_points: int, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """TF++'s path checkpoints: the expert's own future positions (from the log) resampled every
+    ``spacing`` metres of driven distance from frame ``i``, in the current ego frame, however long
+    the expert takes to drive them (so they stay informative while it stands or creeps, where
+    time-spaced waypoints bunch at the ego). A point the expert did not reach before the log ends,
+    or reached through a perturbed action (recovery data), is not a target (``valid`` 0)."""
+    pose = tuple(fr.ego[i])
+    xy = fr.ego[i:, :2]
+    seg = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = spacing * np.arange(1, n_points + 1)
+    reached = s <= cum[-1]
+    pts = np.stack([np.interp(s, cum, xy[:, 0]), np.interp(s, cum, xy[:, 1])], 1)
+    # the frame whose step reaches each point; perturbed steps up to it void the point
+    j = np.minimum(np.searchsorted(cum, s), len(cum) - 1)          # first frame at or past s
+    bad = np.logical_or.accumulate(np.r_[fr.perturbed[i:i + len(cum) - 1], False]) if len(cum) > 1 else np.zeros(1, bool)
+    through = bad[np.maximum(j - 1, 0)] & (j > 0)
+    valid = (reached & ~through).astype(np.float32)
+    return to_ego(pts, pose).astype(np.float32), valid
+
+
 class ShardDataset:
     """Random access to every frame of a collected dataset (shards are loaded lazily, checked)."""
 
@@ -266,6 +287,53 @@ def build_label_cache(dataset: str, cfg: FrameConfig, root: str, workers: int = 
     return out
 
 
+@dataclass
+class PathConfig:
+    """Path checkpoints (TF++): ``n_points`` every ``spacing`` metres of the expert's future path."""
+    n_points: int = 20
+    spacing: float = 1.0
+
+
+PATH_VERSION = 1
+
+
+def path_cache_id(dataset: str, cfg: PathConfig) -> str:
+    import hashlib
+    blob = json.dumps({"dataset": os.path.basename(os.path.normpath(dataset)), "path": dataclasses.asdict(cfg),
+                       "version": PATH_VERSION}, sort_keys=True)
+    return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+def build_path_cache(dataset: str, cfg: PathConfig, root: str) -> str:
+    """Every frame's path checkpoints into ``root/<id>/`` (``path.npy``, ``path_valid.npy``), in
+    the label cache's frame order (shards, routes, frames). Poses only: seconds, not minutes.
+    Keyed by the dataset id and ``cfg``; returns the folder."""
+    out = os.path.join(root, path_cache_id(dataset, cfg))
+    if os.path.exists(os.path.join(out, "index.json")):
+        return out
+    manifest = read_manifest(dataset)
+    paths, valid, routes = [], [], []
+    for entry in manifest["shards"]:
+        arrays = load_shard(dataset, entry, True)
+        for r in range(len(arrays["frames_per_route"])):
+            fr = RouteFrames(arrays, r)
+            for i in range(fr.n):
+                p, v = path_target(fr, i, cfg.n_points, cfg.spacing)
+                paths.append(p)
+                valid.append(v)
+            routes.append(fr.n)
+    os.makedirs(out, exist_ok=True)
+    for name, arr in (("path", np.stack(paths)), ("path_valid", np.stack(valid))):
+        tmp = os.path.join(out, f"{name}.tmp.npy")
+        np.save(tmp, arr)
+        os.replace(tmp, os.path.join(out, f"{name}.npy"))
+    tmp = os.path.join(out, "index.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump({"n": len(paths), "dataset": dataset, "path": dataclasses.asdict(cfg), "routes": routes}, f)
+    os.replace(tmp, os.path.join(out, "index.json"))
+    return out
+
+
 def render_aux(agents: np.ndarray, grid: GridConfig) -> tuple[np.ndarray, np.ndarray]:
     """CenterNet heatmap (H, W) and box regression (6, H, W) from ego-frame agent rows."""
     h, w = grid.shape
@@ -289,9 +357,10 @@ def render_aux(agents: np.ndarray, grid: GridConfig) -> tuple[np.ndarray, np.nda
 class CachedFrames:
     """Training frames from a label cache (memory-mapped). Items are dicts of numpy arrays."""
 
-    def __init__(self, folder: str, indices=None, aux: bool = True):
-        """``aux=False`` leaves out the stage-1 targets (rendered heatmaps and boxes, semantics,
-        ranges): stage 2 without its aux losses never reads them. Building them is about two
+    def __init__(self, folder: str, indices=None, aux: bool = True, path: str | None = None):
+        """``path``: a path cache (``build_path_cache``) of the same dataset; its checkpoints
+        join each item as ``path`` and ``path_valid``. ``aux=False`` leaves out the stage-1
+        targets (rendered heatmaps and boxes, semantics, ranges): stage 2 without its aux losses never reads them. Building them is about two
         fifths of the loading time per frame, but that made no measurable part of stage 2's
         wall time (README, Speed): training is the model's compute."""
         self.aux = aux
@@ -301,6 +370,14 @@ class CachedFrames:
         self.grid = GridConfig(**self.meta["grid"])
         self.idx = np.arange(self.meta["n"]) if indices is None else np.asarray(indices)
         self.c = self.meta["bev_channels"]
+        self.path = None
+        if path is not None:
+            with open(os.path.join(path, "index.json")) as f:
+                pm = json.load(f)
+            if pm["routes"] != self.meta["routes"]:
+                raise ValueError(f"path cache {path} does not match label cache {folder} (frames per route differ); "
+                                 "build both from the same dataset")
+            self.path = {k: np.load(os.path.join(path, f"{k}.npy"), mmap_mode="r") for k in ("path", "path_valid")}
 
     def __len__(self):
         return len(self.idx)
@@ -318,6 +395,9 @@ class CachedFrames:
             "risk_labels": np.asarray(self.a["risk_labels"][i]).astype(np.int64),
             "risk_scalar": np.asarray(self.a["risk_scalar"][i]), "agents": np.asarray(self.a["agents"][i]),
         }
+        if self.path is not None:
+            item["path"] = np.asarray(self.path["path"][i])
+            item["path_valid"] = np.asarray(self.path["path_valid"][i])
         if self.aux:
             heat, reg = render_aux(item["agents"], self.grid)
             item["aux"] = {"heatmap": heat, "boxes": reg, "semantic": np.asarray(self.a["semantic"][i]).astype(np.int64),

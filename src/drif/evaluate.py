@@ -40,7 +40,7 @@ def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = 
             out = agent.act(obs, env.privileged() if agent.privileged else None)
             if on_tick is not None:
                 on_tick(env, obs, out)
-            action = ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed"))
+            action = ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed"), out.get("path"))
             obs, _, done, _, _ = env.step(action)
         log = env.route_log()
     except Exception as exc:  # noqa: BLE001 - a crashed route is a result, not a stop

@@ -193,7 +193,7 @@ def draw_animation(run: str, scenario: str, out: str, max_frames: int = 60, ever
             fig.canvas.draw()
             imgs.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(32, dither=Image.Dither.NONE))
             plt.close(fig)
-        obs, _, done, _, _ = env.step(ctl(o["waypoints"], env.vehicle.speed, o["target_speed"]))
+        obs, _, done, _, _ = env.step(ctl(o["waypoints"], env.vehicle.speed, o["target_speed"], o.get("path")))
         k += 1
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     tmp = out + ".tmp.gif"

@@ -1,6 +1,7 @@
 """Training losses, as a named dict; the weights lambda live in one table in the config.
 
-    L_plan  L1 on the waypoints (valid ones) + L1 on the target speed
+    L_plan  L1 on the waypoints (valid ones) + L1 on the target speed (+ L1 on the valid path
+            checkpoints when the plan head has them)
     L_aux   CenterNet focal heatmap + L1 boxes at centres + BEV-semantic CE + L1 range
     L_map   CE + Dice on the static map (the paper's eq.)
     L_risk  relative: mean over ordered pairs (y != 0) of max(0, gamma - y (r_i - r_j));
@@ -68,7 +69,11 @@ def aux_loss(out, tgt, max_range: float = 70.0):
 def plan_loss(out, batch):
     v = batch["waypoints_valid"][..., None]
     wp = (F.l1_loss(out["waypoints"], batch["waypoints"], reduction="none") * v).sum() / (2 * v.sum()).clamp(min=1.0)
-    return wp + 0.5 * F.l1_loss(out["target_speed"], batch["target_speed"])
+    loss = wp + 0.5 * F.l1_loss(out["target_speed"], batch["target_speed"])
+    if "path" in out:                              # TF++'s path checkpoints, the valid ones
+        m = batch["path_valid"][..., None]
+        loss = loss + (F.l1_loss(out["path"], batch["path"], reduction="none") * m).sum() / (2 * m.sum()).clamp(min=1.0)
+    return loss
 
 
 def risk_loss(risk_map, batch, grid, supervision: str = "relative", gamma: float = 1.0):

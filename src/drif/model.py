@@ -9,7 +9,8 @@ point, and four heads, each built only when its config is present.
     risk:   scalar map R_hat_dyn (H x W)
     plan:   T waypoints (+ target speed), from the pooled F_t and the ego vector by an MLP
             (decoder: mlp, the default) or by TF++'s GRU that steps towards the navigation
-            point (decoder: gru, beyond what the committed runs used)
+            point (decoder: gru, beyond what the committed runs used); with ``path`` set, also
+            TF++'s path checkpoints (N points every ``spacing`` m) by a second MLP
 """
 from __future__ import annotations
 
@@ -159,6 +160,11 @@ class DRiFModel(nn.Module):
                                               nn.Linear(256, 2 * t + 1))
             else:
                 self.plan_gru = GRUPlanner(16 * d, ego_dim, t)
+            path = heads["plan"].get("path")
+            self.n_path = 0 if path is None else int(path.get("n_points", 20))
+            if self.n_path:            # TF++'s path checkpoints, from the same pooled features
+                self.plan_path = nn.Sequential(nn.Linear(16 * d + ego_dim, 256), nn.ReLU(inplace=True),
+                                               nn.Linear(256, 2 * self.n_path))
 
     def forward(self, bev, ego, outputs=None):
         """The outputs of the heads named in ``outputs`` (default: every head the model has).
@@ -175,6 +181,8 @@ class DRiFModel(nn.Module):
                 out["waypoints"], out["target_speed"] = p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), p[:, -1]
             else:
                 out["waypoints"], out["target_speed"] = self.plan_gru(self.plan(f), ego, ego[:, EGO_FIELDS["nav"]])
+            if self.n_path:
+                out["path"] = self.plan_path(torch.cat([self.plan(f), ego], 1)).view(-1, self.n_path, 2)
         if "static" in want:
             out["static"] = self.static(f, size)
         if "risk" in want:

@@ -3,6 +3,8 @@ by content, then an agent factory for closed-loop evaluation.
 
 * dataset: ``<cache>/datasets/<hash of the collection config>``
 * labels:  ``<cache>/labels/<hash of dataset id + frame config (grid, frames, risk sources)>``
+* paths:   ``<cache>/paths/<hash of dataset id + path config>`` -- TF++'s path checkpoints,
+  only when the plan head has them (``model.heads.plan.path``)
 * stage 1: ``<cache>/stage1/<hash of the stage-1-relevant config>`` -- dataset, grid, frames,
   encoder, aux head, stage-1 schedule, seed; *not* risk sources, supervision or stage2_aux,
   so every ablation with the same input and encoder shares one stage-1 checkpoint (as the
@@ -104,15 +106,20 @@ def artifacts(cfg) -> dict:
     dataset = os.path.join(cache, "datasets", did)
     fcfg = frame_config(cfg)
     key = stage1_key(cfg, did)
-    return {"collect": ccfg, "dataset_id": did, "dataset": dataset, "frame": fcfg,
-            "labels": os.path.join(cache, "labels", cache_id(dataset, fcfg)),
-            "stage1_key": key, "stage1": os.path.join(cache, "stage1", config_digest(key))}
+    out = {"collect": ccfg, "dataset_id": did, "dataset": dataset, "frame": fcfg,
+           "labels": os.path.join(cache, "labels", cache_id(dataset, fcfg)),
+           "stage1_key": key, "stage1": os.path.join(cache, "stage1", config_digest(key))}
+    if cfg.model.heads.plan.get("path") is not None:
+        from drif.dataset import PathConfig, path_cache_id
+        out["path_cfg"] = PathConfig(**OmegaConf.to_container(cfg.model.heads.plan.path, resolve=True))
+        out["paths"] = os.path.join(cache, "paths", path_cache_id(dataset, out["path_cfg"]))
+    return out
 
 
 def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     """Make sure every training artifact exists; returns paths and wall times per stage."""
     from drif.collect import collect
-    from drif.dataset import CachedFrames, build_label_cache
+    from drif.dataset import CachedFrames, build_label_cache, build_path_cache
     from drif.train import train_stage
     art = artifacts(cfg)
     times = {}
@@ -134,6 +141,12 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
     _log(f"labels {os.path.basename(lab_dir)}: {'reused' if reused else 'built'}")
     times["label"] = round(time.time() - t, 1)
     reused_stages += ["label"] if reused else []
+    path_dir = art.get("paths")
+    if path_dir is not None:                       # path checkpoints: poses only, seconds
+        reused = build_once(path_dir, os.path.join(path_dir, "index.json"),
+                            lambda: build_path_cache(ds_root, art["path_cfg"], os.path.dirname(path_dir)))
+        _log(f"path checkpoints {os.path.basename(path_dir)}: {'reused' if reused else 'built'}")
+        times["label"] = round(time.time() - t, 1)
     frames = CachedFrames(lab_dir)
     tr_idx, va_idx = split(frames.meta["routes"], float(cfg.data.val_fraction))
     in_ch = frames.meta["bev_channels"]
@@ -172,12 +185,13 @@ def prepare(cfg, run_dir: str, progress: bool = True) -> dict:
             init = s1_final
         _log(f"stage 2: training (init_from={'resume' if init == 'resume' else os.path.basename(str(init))})")
         aux2 = bool(cfg.train.stage2_aux)                # without its aux losses stage 2 skips the aux targets
-        train_stage(2, model, CachedFrames(lab_dir, tr_idx, aux=aux2), CachedFrames(lab_dir, va_idx, aux=aux2), frames.grid, mc["heads"],
+        train_stage(2, model, CachedFrames(lab_dir, tr_idx, aux=aux2, path=path_dir),
+                    CachedFrames(lab_dir, va_idx, aux=aux2, path=path_dir), frames.grid, mc["heads"],
                     OmegaConf.to_container(cfg.train.stage2, resolve=True), lw, s2, meta, init,
                     aux2, int(cfg.seed), cfg.train.device, progress,
                     augment=OmegaConf.to_container(cfg.train.augment, resolve=True) if cfg.train.augment is not None else None)
     times["stage2"] = round(time.time() - t, 1)
-    return {"dataset": ds_root, "labels": lab_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
+    return {"dataset": ds_root, "labels": lab_dir, "paths": path_dir, "stage1": s1, "stage2": s2, "ckpt": s2_final,
             "reused_stages": reused_stages,
             "wall_time_s": times, "val": _val_metrics(s2_final)}
 

@@ -58,6 +58,10 @@ def validate(cfg: DictConfig) -> None:
     if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
         raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
                           f"{', '.join(PLAN_DECODERS)}")
+    path = cfg.model.heads.plan.path
+    if path is not None and (int(path.n_points) < 1 or float(path.spacing) <= 0):
+        raise ConfigError(f"model.heads.plan.path: n_points={path.n_points}, spacing={path.spacing}; it needs at "
+                          "least one point and a positive spacing (+path=tfpp: 20 points every 1.0 m)")
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:

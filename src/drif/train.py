@@ -91,6 +91,7 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
     inter = union = None
     pair_ok = pair_n = 0.0
     tp = fp = fn = 0.0
+    path_err = path_n = 0.0
     for k in range(0, len(data), batch_size):
         b = to_torch([data[i] for i in range(k, min(k + batch_size, len(data)))], device)
         out = model(b["bev"], b["ego"], outputs=heads)
@@ -100,6 +101,11 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
             ade += float((d * v).sum() / v.sum().clamp(min=1) * len(d))
             fde += float(d[:, -1].sum())
             n += len(d)
+        if "path" in out:
+            d = (out["path"] - b["path"]).norm(dim=-1)
+            v = b["path_valid"]
+            path_err += float((d * v).sum())
+            path_n += float(v.sum())
         if "static" in out:
             kcls = out["static"].shape[1]
             pred = out["static"].argmax(1)
@@ -125,6 +131,8 @@ def evaluate_model(model, data, grid, batch_size: int, device, heads: set) -> di
             fn += float((gt & ~(torch.nn.functional.max_pool2d(peak[:, None].float(), 3, 1, 1)[:, 0] > 0)).sum())
     model.train()
     res = {"ADE": ade / n, "FDE": fde / n} if n else {}
+    if path_n:
+        res["path_ADE"] = path_err / path_n
     if inter is not None:
         res["mIoU"] = float((inter / union.clamp(min=1)).mean())
     if pair_n:

@@ -3,7 +3,8 @@
 It is not privileged: each tick it gets ``obs["bev"]`` (the ray-cast BEV tensor the
 environment's :class:`~drif.sensor.OnlineSensor` builds, the same feature builder as the
 training data) and ``obs["ego_vec"]`` (speed, acceleration, yaw rate, command, navigation
-point), and returns the model's waypoints and target speed for the shared controller. Only the
+point), and returns the model's waypoints and target speed (and path checkpoints, when the model
+has them) for the shared controller. Only the
 planning head runs unless ``outputs`` asks for more (the animations add the risk head).
 """
 from __future__ import annotations
@@ -85,6 +86,8 @@ class DRiFAgent(Agent):
         out = self.model(bev, ego, outputs=self.outputs)
         self.last = {k: v[0].cpu().numpy() for k, v in out.items() if isinstance(v, torch.Tensor)}
         plan = {"waypoints": self.last["waypoints"], "target_speed": float(max(self.last["target_speed"], 0.0))}
+        if "path" in self.last:                    # TF++'s path checkpoints: the controller steers along them
+            plan["path"] = self.last["path"]
         return plan if self.creep is None else self.creep(obs, plan)
 
 
