@@ -23,6 +23,8 @@ def items(n: int, in_ch: int, grid: GridConfig | None = None, seed: int = 0) -> 
             "risk_points": np.stack([rng.uniform(g.x_min, g.x_max, 300), rng.uniform(g.y_min, g.y_max, 300)], 1).astype(np.float32),
             "risk_pairs": rng.integers(0, 300, (1000, 2)).astype(np.int64),
             "risk_labels": rng.integers(-1, 2, 1000).astype(np.int64), "risk_scalar": rng.random(300).astype(np.float32),
+            "path": np.stack([np.arange(1, 21, dtype=np.float32), rng.normal(0, 0.2, 20).astype(np.float32)], 1),
+            "path_valid": np.ones(20, np.float32),
         })
     return out
 

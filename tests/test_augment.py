@@ -8,7 +8,7 @@ from drif.augment import AugmentConfig, augment_frame, move_binary, move_points,
 from drif.pipeline import build_model
 from drif.sensor import GridConfig
 from drif.train import train_stage
-from test_config import _compose
+from test_config import BEFORE_PATH, _compose
 
 GRID = GridConfig(res=1.0)
 
@@ -85,7 +85,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
 
     from drif.pipeline import _train_key
     from drif.run import RUN_CONTROL, config_hash
-    cfg = _compose("+ablation=drif", "blind=none", "scale.dense_stride=1")
+    cfg = _compose("+ablation=drif", "blind=none", "scale.dense_stride=1", *BEFORE_PATH)
     c = OmegaConf.to_container(cfg, resolve=True)
     c["train"].pop("augment")
     c["data"].pop("perturb")
@@ -97,6 +97,8 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     for head in ("aux", "static", "risk"):
         c["model"]["heads"][head].pop("hidden")
     c["model"]["heads"]["plan"].pop("decoder")
+    c["model"]["heads"]["plan"].pop("path")
+    c["data"].pop("waypoint_dt")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
@@ -105,9 +107,9 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     assert "augment" not in _train_key(cfg)
     # the archived paper-recipe drif seed-1 run (results/paper_recipe/runs/drif/seed_1/run.json) was
     # made before the block existed (and before the dense heads' stride)
-    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", "scale.dense_stride=1"),
+    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", "scale.dense_stride=1", *BEFORE_PATH),
                        drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
-    on = _compose("+ablation=drif", "blind=none", "+augment=shift_rotate", "scale.dense_stride=1")
+    on = _compose("+ablation=drif", "blind=none", "+augment=shift_rotate", "scale.dense_stride=1", *BEFORE_PATH)
     assert config_hash(on) != config_hash(cfg) and _train_key(on)["augment"]["p"] == 0.5
 
 

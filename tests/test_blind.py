@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from drif.model import EGO_FIELDS, DRiFModel
-from test_config import _compose
+from test_config import BEFORE_PATH, _compose
 
 HEADS = {"plan": {"n_waypoints": 8}, "static": None, "risk": None, "aux": None}
 ENC = {"kind": "small_cnn", "width": 8}
@@ -56,16 +56,16 @@ def test_blind_is_in_every_key_when_set_and_in_none_when_unset():
     assert off.model.blind is None and list(on.model.blind) == ["speed", "accel", "yaw_rate"]   # blind is the default
     # the archived paper-recipe drif seed-1 run, and the drif_blind seed-0 run the first default
     # recipe's drif rows come from (both before the dense heads' stride: scale.dense_stride=1)
-    full = "scale.dense_stride=1"
-    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", full), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
-    assert config_hash(_compose("name=drif_blind", full), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
+    full = ("scale.dense_stride=1", *BEFORE_PATH)
+    assert config_hash(_compose("+ablation=drif", "seed=1", "blind=none", *full), drop=RUN_CONTROL[:-1]) == "baf9b21f8a8f"
+    assert config_hash(_compose("name=drif_blind", *full), drop=RUN_CONTROL[:-1]) == "3671407b8a1b"
     assert config_hash(_compose("name=drif_blind", "scale.dense_stride=2")) != config_hash(_compose("name=drif_blind"))
     assert config_hash(on) != config_hash(off)
     assert "blind" not in stage1_key(off, "d") and stage1_key(on, "d")["blind"] == ["accel", "speed", "yaw_rate"]
     assert "blind" not in _model_key(off) and _model_key(on)["blind"] == ["speed", "accel", "yaw_rate"]
     # the paper-recipe stage-1 checkpoint of drif seed 0 keeps its address
     from drif.train import config_digest
-    assert config_digest(stage1_key(_compose("+ablation=drif", "blind=none", full), "0e292ec9a8af")) == "01d2c10e9585"
+    assert config_digest(stage1_key(_compose("+ablation=drif", "blind=none", *full), "0e292ec9a8af")) == "01d2c10e9585"
     model, mc = build_model(on, in_ch=7)
     assert model.blind == ["accel", "speed", "yaw_rate"]
     assert _meta(on, 7, mc, {})["blind"] == ["accel", "speed", "yaw_rate"] and "blind" not in _meta(off, 7, build_model(off, 7)[1], {})

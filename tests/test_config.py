@@ -15,6 +15,13 @@ from drif.run import CONF_DIR, ConfigError, agent_factory, validate
 ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF_DIR, "ablation", "*.yaml")))
 
 
+#: The recipe of every run in results/runs/ (the default): steering along the waypoints, whose
+#: training spacing was declared 0.5 s (README, Status)
+BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5")
+#: The next recipe (results/path_recipe/): path checkpoints, waypoints 0.4 s apart as declared
+PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4")
+
+
 def _compose(*overrides):
     with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
         return compose(config_name="config", overrides=list(overrides))
@@ -200,3 +207,31 @@ def test_recovery_data_is_its_own_dataset_and_stage1_and_leaves_the_default_alon
     assert a["dataset_id"] != b["dataset_id"] == "0e292ec9a8af"
     assert a["stage1"] != b["stage1"] and a["labels"] != b["labels"]
     assert config_hash(dart) != config_hash(plain)
+
+
+def test_path_checkpoints_need_a_point_and_a_positive_spacing():
+    validate(_compose("scale=smoke", *PATH_RECIPE))
+    assert _compose("scale=smoke").model.heads.plan.path is None            # off by default
+    for bad in ("model.heads.plan.path.n_points=0", "model.heads.plan.path.spacing=0"):
+        with pytest.raises(ConfigError, match="model.heads.plan.path"):
+            validate(_compose("scale=smoke", *PATH_RECIPE, bad))
+
+
+def test_training_waypoints_are_a_whole_number_of_logged_frames_apart():
+    """The default 0.4 s is two 0.2 s frames; 0.5 s (the committed runs' setting, 0.4 s in fact)
+    stays accepted so they can be remade; anything else off the frame grid is refused."""
+    assert _compose("scale=smoke").data.waypoint_dt == 0.5 and _compose("scale=smoke", *PATH_RECIPE).data.waypoint_dt == 0.4
+    validate(_compose("scale=smoke", "data.waypoint_dt=0.5"))
+    validate(_compose("scale=smoke", "data.waypoint_dt=0.6"))
+    for bad in ("data.waypoint_dt=0.3", "data.waypoint_dt=0", "data.stride=5 data.waypoint_dt=0.4"):
+        with pytest.raises(ConfigError, match="data.waypoint_dt"):
+            validate(_compose("scale=smoke", *bad.split()))
+
+
+def test_the_waypoint_spacing_keys_the_labels_and_the_committed_spacing_finds_the_committed_cache():
+    from drif.pipeline import artifacts, frame_config
+    new, old = _compose("+ablation=drif", *PATH_RECIPE), _compose("+ablation=drif")
+    assert frame_config(new).waypoint_dt == 0.4 and frame_config(old).waypoint_dt == 0.5
+    assert os.path.basename(artifacts(old)["labels"]) == "33af14588da6"     # the committed runs' 4-frame labels
+    assert artifacts(new)["labels"] != artifacts(old)["labels"]
+    assert artifacts(new)["stage1"] == artifacts(old)["stage1"]             # stage 1 reads no waypoint or risk label

@@ -137,3 +137,62 @@ def test_recovery_perturbations_are_flagged_deterministic_and_keep_the_default_i
     valid = build_frame(fr, i, cfg)["waypoints_valid"]
     expect = [(i + step * k <= fr.n - 1) and not p[i:i + step * k].any() for k in range(1, cfg.n_waypoints + 1)]
     assert valid.tolist() == [float(e) for e in expect] and valid[:3].all() and not valid[3:].any()
+
+
+def test_path_checkpoints_follow_the_logged_path_every_metre_however_slow_the_expert():
+    """TF++'s path checkpoints (+path=tfpp): the logged future positions resampled every metre of
+    driven distance, in the ego frame; informative while the expert stands (where time-spaced
+    waypoints all sit at the ego); points the log never reaches, or reaches through a perturbed
+    action, are no targets."""
+    from types import SimpleNamespace
+    from drif.dataset import path_target
+    # stand for 10 frames at (10, 5) facing +y, then drive 0.5 m per frame along +y
+    y = np.r_[np.zeros(10), 0.5 * np.arange(1, 31)]
+    ego = np.stack([np.full(40, 10.0), 5.0 + y, np.full(40, np.pi / 2)], 1)
+    fr = SimpleNamespace(ego=ego, perturbed=np.zeros(40, bool))
+    p, v = path_target(fr, 0, n_points=20, spacing=1.0)
+    assert p.shape == (20, 2) and v.dtype == np.float32
+    assert v.tolist() == [1.0] * 15 + [0.0] * 5                      # the log drives 15 m
+    assert np.allclose(p[:15], np.stack([np.arange(1, 16), np.zeros(15)], 1), atol=1e-9)   # straight ahead
+    fr.perturbed[20] = True                                           # the step from frame 20 to 21
+    _, v = path_target(fr, 0, n_points=20, spacing=1.0)
+    assert v.tolist() == [1.0] * 5 + [0.0] * 15                      # frame 20 is at 5 m
+    _, v = path_target(fr, 21, n_points=20, spacing=1.0)             # after the burst, valid again
+    assert v[:9].all()
+
+
+def test_the_path_cache_joins_the_label_cache_frame_for_frame(tiny, tmp_path):
+    from drif.dataset import CachedFrames, PathConfig, build_label_cache, build_path_cache, path_cache_id, path_target
+    root, cfg, _ = tiny
+    ds = os.path.join(root, dataset_id(cfg))
+    lab = build_label_cache(ds, FrameConfig(grid=GridConfig(res=2.0)), str(tmp_path), workers=1, progress=False)
+    pc = build_path_cache(ds, PathConfig(n_points=5, spacing=2.0), str(tmp_path / "paths"))
+    assert os.path.basename(pc) == path_cache_id(ds, PathConfig(n_points=5, spacing=2.0)) != path_cache_id(ds, PathConfig())
+    frames, plain = CachedFrames(lab, path=pc), CachedFrames(lab)
+    sd = ShardDataset(ds, FrameConfig(grid=GridConfig(res=2.0)))
+    s, r, i = sd.index[7]
+    want = path_target(sd.route_frames(s, r), i, 5, 2.0)
+    assert np.array_equal(frames[7]["path"], want[0]) and np.array_equal(frames[7]["path_valid"], want[1])
+    assert "path" not in plain[7] and all(np.array_equal(plain[7][k], frames[7][k]) for k in plain[7] if k != "aux")
+    # a path cache of other data is refused by name
+    other = tmp_path / "other"
+    os.makedirs(other)
+    meta = json.load(open(os.path.join(pc, "index.json")))
+    meta["routes"] = meta["routes"][::-1] + [1]
+    json.dump(meta, open(other / "index.json", "w"))
+    with pytest.raises(ValueError, match="does not match label cache"):
+        CachedFrames(lab, path=str(other))
+
+
+def test_waypoints_step_whole_frames_and_the_risk_labels_read_the_same_spacing(tiny):
+    """0.4 s and the committed 0.5 s give the same waypoints (two 0.2 s frames; round(2.5) = 2),
+    but only at 0.4 s do the risk labels read the futures at the times they were logged (here
+    with this fixture's frame period: 2.5 periods against 2)."""
+    from drif.dataset import build_frame
+    root, cfg, _ = tiny
+    sd = ShardDataset(os.path.join(root, dataset_id(cfg)), FrameConfig(grid=GridConfig(res=2.0)))
+    fr = sd.route_frames(0, 0)
+    stride_t = float(fr.t[1] - fr.t[0])
+    a, b = (build_frame(fr, 3, FrameConfig(grid=GridConfig(res=2.0), waypoint_dt=k * stride_t)) for k in (2.5, 2))
+    assert np.array_equal(a["waypoints"], b["waypoints"]) and np.array_equal(a["ego_future"], b["ego_future"])
+    assert not np.array_equal(a["risk"]["scalar"], b["risk"]["scalar"])

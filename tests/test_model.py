@@ -16,7 +16,7 @@ from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
 from drif.pipeline import build_model, stage1_key
 from drif.sensor import GridConfig
 from drif.train import config_digest, stage_outputs, to_torch, train_stage, warm_up_cpu_math
-from test_config import ABLATIONS, _compose
+from test_config import ABLATIONS, PATH_RECIPE, _compose
 
 LEARNED = [a for a in ABLATIONS if a not in ("expert", "sanity_stop", "sanity_cruise")]
 GRID = GridConfig(res=2.0)
@@ -273,3 +273,36 @@ def test_the_gru_decoder_steps_towards_the_navigation_point_and_is_keyed_unless_
     with pytest.raises(ValueError, match="decoder 'rnn'"):
         DRiFModel(7, 11, {"kind": "small_cnn"}, {"aux": None, "static": None, "risk": None,
                                                  "plan": {"n_waypoints": 8, "decoder": "rnn"}})
+
+
+def test_path_checkpoints_are_a_keyed_opt_in_output_trained_where_valid_and_driven_by_the_agent(tmp_path):
+    import json
+    from drif.agents.drif_agent import DRiFAgent
+    from drif.config import ABSENT_AT
+    from drif.losses import plan_loss
+    from drif.pipeline import _meta, _model_key, artifacts
+    path, plain = _cfg("drif", "path=tfpp"), _cfg("drif")
+    assert ABSENT_AT["model.heads.plan.path"] is None and plain.model.heads.plan.path is None
+    assert "path" not in _model_key(plain)["heads"]["plan"] and _model_key(path)["heads"]["plan"]["path"]["n_points"] == 20
+    assert stage1_key(path, "d") == stage1_key(plain, "d")                # stage 1 has no planner
+    a, b = artifacts(path), artifacts(plain)
+    assert a["labels"] == b["labels"] and "paths" not in b and a["paths"].startswith(os.path.join(path.paths.cache, "paths"))
+    m, mc = build_model(path, in_ch=7)
+    assert hasattr(m, "plan_path") and not hasattr(build_model(plain, in_ch=7)[0], "plan_path")
+    bev, ego = torch.rand(2, 7, 80, 48), torch.zeros(2, 11)
+    out = m(bev, ego, outputs={"plan"})
+    assert out["path"].shape == (2, 20, 2) and "path" not in m(bev, ego, outputs={"static"})
+    # the loss counts valid points only
+    batch = {"waypoints": out["waypoints"].detach(), "waypoints_valid": torch.ones(2, 8),
+             "target_speed": out["target_speed"].detach(), "path": out["path"].detach() + 1.0, "path_valid": torch.zeros(2, 20)}
+    assert float(plan_loss(out, batch).detach()) == 0.0
+    batch["path_valid"][0, 3] = 1.0
+    assert abs(float(plan_loss(out, batch).detach()) - 1.0) < 1e-5
+    meta = _meta(path, 7, mc, {})
+    assert meta["heads"]["plan"]["path"] == {"n_points": 20, "spacing": 1.0}
+    torch.save({"model": m.state_dict()}, tmp_path / "final.pt")          # the agent rebuilds it and hands it on
+    (tmp_path / "config.json").write_text(json.dumps({"config": meta, "digest": "t"}))
+    agent = DRiFAgent(str(tmp_path / "final.pt"))
+    obs = {"bev": np.random.default_rng(0).random((7, 80, 48)).astype(np.float32), "ego_vec": np.zeros(11, np.float32)}
+    plan = agent.act(obs)
+    assert plan["path"].shape == (20, 2) and plan["waypoints"].shape == (8, 2)

@@ -208,6 +208,16 @@ def test_controller_steers_toward_waypoints_and_tracks_speed():
     assert c(np.zeros((8, 2)), speed=3.0, target_speed=0.0)[0] < -0.5     # brake hard to a stop
 
 
+def test_controller_steers_along_the_path_when_one_is_given():
+    """TF++'s path checkpoints: a creeping agent's waypoints bunch at the ego (under 1 m: no
+    steering at all), its path still says where the lane goes."""
+    bunched = np.stack([np.arange(1, 9) * 0.1, np.zeros(8)], 1)
+    left = np.stack([np.arange(1, 21) * 1.0, -0.05 * np.arange(1, 21) ** 2], 1)
+    a = Controller()(bunched, speed=0.5, target_speed=1.0)
+    b = Controller()(bunched, speed=0.5, target_speed=1.0, path=left)
+    assert a[1] == 0.0 and b[1] < -0.1 and a[0] == b[0]                   # it changes the steering only
+
+
 def test_registered_gymnasium_environments():
     import gymnasium as gym
     import drif.sim  # noqa: F401  registers the ids

@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 from drif.report import load_runs, paired_cells  # noqa: E402
 
 JUNCTIONS = ("MinorRoadEntry", "RoundaboutYield", "SignalizedJunction", "StopSign")
-ORDER = ("drif_full_res", "drif_gru", "drif_gru_aug", "drif_dart", "drif_dart_gru")
+ORDER = ("drif_full_res", "drif_gru", "drif_gru_aug", "drif_dart", "drif_path", "drif_path_dart")
 
 
 def off_route(rec) -> float:

@@ -44,6 +44,11 @@ class DataConfig:
     val_fraction: float = 0.1
     workers: int = 0
     perturb: Optional[PerturbConfig] = None   # DART-style recovery data while collecting: +perturb=dart
+    # seconds between training waypoints (and the risk labels' future steps): a whole number of
+    # logged frames (stride x 0.1 s). conf/config.yaml keeps 0.5, the committed runs' setting, whose
+    # waypoints were in fact 0.4 s apart (round(2.5) = 2 frames) while the risk labels read them as
+    # 0.5 s (README, Status); the next recipe sets 0.4
+    waypoint_dt: float = 0.4
 
 
 @dataclass
@@ -175,7 +180,7 @@ class DrifConfig:
 ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
-             "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None}
+             "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -148,6 +148,9 @@ def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
         for a in (axes[0, c], ax):
             a.plot(np.r_[0, x["waypoints"][:, 1]], np.r_[0, x["waypoints"][:, 0]], "-", c="lime", lw=2, label="expert")
             a.plot(np.r_[0, wp[:, 1]], np.r_[0, wp[:, 0]], "--", c="cyan", lw=2, label="planned")
+            if "path" in o:                       # TF++'s path checkpoints, which the controller steers along
+                pa = o["path"][0].numpy()
+                a.plot(np.r_[0, pa[:, 1]], np.r_[0, pa[:, 0]], ":", c="magenta", lw=2, label="planned path")
             a.set_xticks([])
             a.set_yticks([])
     axes[0, 0].legend(fontsize=7, loc="lower left")
@@ -184,6 +187,8 @@ def draw_animation(run: str, scenario: str, out: str, max_frames: int = 60, ever
                 ax.imshow(agent.last["risk"], extent=ext, cmap="inferno", alpha=0.55)
             wp = o["waypoints"]
             ax.plot(np.r_[0, wp[:, 1]], np.r_[0, wp[:, 0]], "-", c="cyan", lw=2)
+            if "path" in o:
+                ax.plot(np.r_[0, o["path"][:, 1]], np.r_[0, o["path"][:, 0]], ":", c="magenta", lw=2)
             ax.set_xlim(ext[0], ext[1])
             ax.set_ylim(ext[2], ext[3])
             ax.set_title(f"{scenario}  t={env.t:4.1f}s  v={env.vehicle.speed:4.1f}", fontsize=8)

@@ -54,7 +54,7 @@ def frame_config(cfg):
     g = OmegaConf.to_container(cfg.data.grid, resolve=True)
     return FrameConfig(grid=GridConfig(**g), sensor=SensorConfig(frames=int(cfg.data.frames)),
                        risk=RiskConfig(sources=tuple(cfg.data.risk_sources), extent=(g["x_min"], g["x_max"], g["y_min"], g["y_max"])),
-                       seed=0)
+                       waypoint_dt=float(cfg.data.waypoint_dt), seed=0)
 
 
 def stage1_key(cfg, dataset_id: str) -> dict:

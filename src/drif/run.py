@@ -39,6 +39,11 @@ def agent_factory(kind: str):
     return table[kind]
 
 
+#: The committed runs' waypoint spacing: accepted so that they stay reproducible, though 0.5 s is
+#: not a whole number of 0.2 s frames (their waypoints were 0.4 s apart; README, Status).
+LEGACY_WAYPOINT_DT = 0.5
+
+
 def validate(cfg: DictConfig) -> None:
     """Refuse keys outside the schema (``+key=...`` overrides bypass compose-time checks)."""
     from drif.config import DrifConfig
@@ -58,6 +63,11 @@ def validate(cfg: DictConfig) -> None:
     if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
         raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
                           f"{', '.join(PLAN_DECODERS)}")
+    from drif.sim.env import DT
+    period, dt = int(cfg.data.stride) * DT, float(cfg.data.waypoint_dt)
+    if dt != LEGACY_WAYPOINT_DT and (dt <= 0 or abs(dt / period - round(dt / period)) > 1e-6):
+        raise ConfigError(f"data.waypoint_dt={dt}: training waypoints must be a whole number of logged frames "
+                          f"apart (data.stride={cfg.data.stride} logs every {period:.1f} s), e.g. 0.4")
     path = cfg.model.heads.plan.path
     if path is not None and (int(path.n_points) < 1 or float(path.spacing) <= 0):
         raise ConfigError(f"model.heads.plan.path: n_points={path.n_points}, spacing={path.spacing}; it needs at "
