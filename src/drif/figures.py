@@ -99,6 +99,9 @@ def _run_artifacts(run: str) -> dict:
         art = json.load(f)["provenance"].get("artifacts")
     if not art:
         raise SystemExit(f"drif.figures: {run} is not a learned variant (no checkpoints)")
+    here = os.path.join(run, "checkpoints")
+    if os.path.exists(os.path.join(here, "final.pt")):     # the run folder was moved since it ran
+        art = dict(art, stage2=here)
     return art
 
 
