@@ -12,6 +12,7 @@ from hydra.core.config_store import ConfigStore
 
 from drif.augment import AugmentConfig
 from drif.collect import PerturbConfig
+from drif.dataset import PathConfig
 from drif.sensor import GridConfig
 
 AGENTS = ("drif", "expert", "sanity_stop", "sanity_cruise")
@@ -77,18 +78,10 @@ class RiskHeadConfig:
 
 
 @dataclass
-class PathConfig:
-    """TF++'s path checkpoints (drif.dataset.path_target): the plan head also predicts the expert's
-    future path every ``spacing`` m, and the controller steers along it (speed still from the plan)."""
-    n_points: int = 20
-    spacing: float = 1.0
-
-
-@dataclass
 class PlanHeadConfig:
     n_waypoints: int = 8
     decoder: str = "mlp"              # mlp (the committed runs) | gru (TF++'s, steps towards the navigation point)
-    path: Optional[PathConfig] = None  # +path=tfpp: steer along predicted path checkpoints (beyond the committed runs)
+    path: Optional[PathConfig] = None  # path=tfpp: steer along predicted path checkpoints (the next recipe)
 
 
 @dataclass

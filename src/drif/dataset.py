@@ -289,7 +289,9 @@ def build_label_cache(dataset: str, cfg: FrameConfig, root: str, workers: int = 
 
 @dataclass
 class PathConfig:
-    """Path checkpoints (TF++): ``n_points`` every ``spacing`` metres of the expert's future path."""
+    """TF++'s path checkpoints (``path_target``; ``model.heads.plan.path``): the plan head also
+    predicts ``n_points`` of the expert's future path every ``spacing`` m, and the controller
+    steers along them (the speed still from the plan)."""
     n_points: int = 20
     spacing: float = 1.0
 
@@ -360,8 +362,8 @@ class CachedFrames:
     def __init__(self, folder: str, indices=None, aux: bool = True, path: str | None = None):
         """``path``: a path cache (``build_path_cache``) of the same dataset; its checkpoints
         join each item as ``path`` and ``path_valid``. ``aux=False`` leaves out the stage-1
-        targets (rendered heatmaps and boxes, semantics, ranges): stage 2 without its aux losses never reads them. Building them is about two
-        fifths of the loading time per frame, but that made no measurable part of stage 2's
+        targets (rendered heatmaps and boxes, semantics, ranges): stage 2 without its aux losses
+        never reads them. Building them is about two fifths of the loading time per frame, but that made no measurable part of stage 2's
         wall time (README, Speed): training is the model's compute."""
         self.aux = aux
         with open(os.path.join(folder, "index.json")) as f:

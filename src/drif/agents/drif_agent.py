@@ -4,8 +4,8 @@ It is not privileged: each tick it gets ``obs["bev"]`` (the ray-cast BEV tensor 
 environment's :class:`~drif.sensor.OnlineSensor` builds, the same feature builder as the
 training data) and ``obs["ego_vec"]`` (speed, acceleration, yaw rate, command, navigation
 point), and returns the model's waypoints and target speed (and path checkpoints, when the model
-has them) for the shared controller. Only the
-planning head runs unless ``outputs`` asks for more (the animations add the risk head).
+has them) for the shared controller. Only the planning head runs unless ``outputs`` asks for
+more (the animations add the risk head).
 """
 from __future__ import annotations
 
