@@ -98,6 +98,14 @@ def _sweep(fr: RouteFrames, i: int, cfg: SensorConfig, rng) -> dict:
     return {"ranges": np.where(hit, noisy, cfg.max_range), "true_ranges": true, "hits_world": pts[hit]}
 
 
+def _unperturbed(fr: RouteFrames, i: int, n: int) -> np.ndarray:
+    """``u[k]`` (k = 0..n): no perturbed action (recovery data) among the k steps after frame ``i``."""
+    hit = np.zeros(n, bool)
+    ahead = fr.perturbed[i:i + n]
+    hit[:len(ahead)] = ahead
+    return np.r_[True, ~np.logical_or.accumulate(hit)]
+
+
 def build_frame(fr: RouteFrames, i: int, cfg: FrameConfig, with_targets: bool = True) -> dict:
     """Features (and targets) of frame ``i`` of a route; deterministic in (route id, i, seed)."""
     layout, raster = layout_of(fr.route)
@@ -132,10 +140,7 @@ def build_frame(fr: RouteFrames, i: int, cfg: FrameConfig, with_targets: bool = 
     fut = fr.ego[idx]
     wp = to_ego(fut[:, :2], pose).astype(np.float32)
     # a waypoint reached through a perturbed action is the noise's, not the expert's: not a target
-    hit = np.zeros(ks[-1], bool)
-    ahead = fr.perturbed[i:i + ks[-1]]
-    hit[:len(ahead)] = ahead
-    valid = ((i + ks <= fr.n - 1) & ~np.logical_or.accumulate(hit)[ks - 1]).astype(np.float32)
+    valid = ((i + ks <= fr.n - 1) & _unperturbed(fr, i, ks[-1])[ks]).astype(np.float32)
     ego_fut = np.concatenate([wp, (fut[:, 2:3] - pose[2])], 1)
     # agents' futures by id (hold the last pose once an agent leaves)
     cur = fr.agents[i]
@@ -174,11 +179,9 @@ def path_target(fr: RouteFrames, i: int, n_points: int, spacing: float) -> tuple
     s = spacing * np.arange(1, n_points + 1)
     reached = s <= cum[-1]
     pts = np.stack([np.interp(s, cum, xy[:, 0]), np.interp(s, cum, xy[:, 1])], 1)
-    # the frame whose step reaches each point; perturbed steps up to it void the point
-    j = np.minimum(np.searchsorted(cum, s), len(cum) - 1)          # first frame at or past s
-    bad = np.logical_or.accumulate(np.r_[fr.perturbed[i:i + len(cum) - 1], False]) if len(cum) > 1 else np.zeros(1, bool)
-    through = bad[np.maximum(j - 1, 0)] & (j > 0)
-    valid = (reached & ~through).astype(np.float32)
+    # the first logged frame at or past each point; a perturbed step before it voids the point
+    j = np.minimum(np.searchsorted(cum, s), len(cum) - 1)
+    valid = (reached & _unperturbed(fr, i, len(cum) - 1)[j]).astype(np.float32)
     return to_ego(pts, pose).astype(np.float32), valid
 
 
@@ -313,12 +316,10 @@ def build_path_cache(dataset: str, cfg: PathConfig, root: str) -> str:
     out = os.path.join(root, path_cache_id(dataset, cfg))
     if os.path.exists(os.path.join(out, "index.json")):
         return out
-    manifest = read_manifest(dataset)
+    ds = ShardDataset(dataset)
     paths, valid, routes = [], [], []
-    for entry in manifest["shards"]:
-        arrays = load_shard(dataset, entry, True)
-        for r in range(len(arrays["frames_per_route"])):
-            fr = RouteFrames(arrays, r)
+    for s in range(len(ds.manifest["shards"])):
+        for fr in ds._routes[s]:
             for i in range(fr.n):
                 p, v = path_target(fr, i, cfg.n_points, cfg.spacing)
                 paths.append(p)
@@ -363,8 +364,9 @@ class CachedFrames:
         """``path``: a path cache (``build_path_cache``) of the same dataset; its checkpoints
         join each item as ``path`` and ``path_valid``. ``aux=False`` leaves out the stage-1
         targets (rendered heatmaps and boxes, semantics, ranges): stage 2 without its aux losses
-        never reads them. Building them is about two fifths of the loading time per frame, but that made no measurable part of stage 2's
-        wall time (README, Speed): training is the model's compute."""
+        never reads them. Building them is about two fifths of the loading time per frame, but
+        that made no measurable part of stage 2's wall time (README, Speed): training is the
+        model's compute."""
         self.aux = aux
         with open(os.path.join(folder, "index.json")) as f:
             self.meta = json.load(f)

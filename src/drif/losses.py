@@ -66,13 +66,17 @@ def aux_loss(out, tgt, max_range: float = 70.0):
             + F.cross_entropy(out["semantic"], tgt["semantic"], ignore_index=IGNORE) + F.l1_loss(out["range"], tgt["range"] / max_range))
 
 
+def _valid_l1(pred, target, valid):
+    """L1 over the valid points of (B, T, 2) point sequences (``valid``: B, T)."""
+    v = valid[..., None]
+    return (F.l1_loss(pred, target, reduction="none") * v).sum() / (2 * v.sum()).clamp(min=1.0)
+
+
 def plan_loss(out, batch):
-    v = batch["waypoints_valid"][..., None]
-    wp = (F.l1_loss(out["waypoints"], batch["waypoints"], reduction="none") * v).sum() / (2 * v.sum()).clamp(min=1.0)
-    loss = wp + 0.5 * F.l1_loss(out["target_speed"], batch["target_speed"])
+    loss = _valid_l1(out["waypoints"], batch["waypoints"], batch["waypoints_valid"])
+    loss = loss + 0.5 * F.l1_loss(out["target_speed"], batch["target_speed"])
     if "path" in out:                              # TF++'s path checkpoints, the valid ones
-        m = batch["path_valid"][..., None]
-        loss = loss + (F.l1_loss(out["path"], batch["path"], reduction="none") * m).sum() / (2 * m.sum()).clamp(min=1.0)
+        loss = loss + _valid_l1(out["path"], batch["path"], batch["path_valid"])
     return loss
 
 

@@ -176,13 +176,16 @@ class DRiFModel(nn.Module):
         f = self.enc(bev, ego)
         out = {}
         if "plan" in want:
+            pooled = self.plan(f)
+            if self.decoder == "mlp" or self.n_path:
+                x = torch.cat([pooled, ego], 1)
             if self.decoder == "mlp":
-                p = self.plan_mlp(torch.cat([self.plan(f), ego], 1))
+                p = self.plan_mlp(x)
                 out["waypoints"], out["target_speed"] = p[:, :2 * self.n_wp].view(-1, self.n_wp, 2), p[:, -1]
             else:
-                out["waypoints"], out["target_speed"] = self.plan_gru(self.plan(f), ego, ego[:, EGO_FIELDS["nav"]])
+                out["waypoints"], out["target_speed"] = self.plan_gru(pooled, ego, ego[:, EGO_FIELDS["nav"]])
             if self.n_path:
-                out["path"] = self.plan_path(torch.cat([self.plan(f), ego], 1)).view(-1, self.n_path, 2)
+                out["path"] = self.plan_path(x).view(-1, self.n_path, 2)
         if "static" in want:
             out["static"] = self.static(f, size)
         if "risk" in want:
