@@ -1,0 +1,57 @@
+"""Prints each row of the next recipe against the same row under the current recipe (no simulation).
+
+    python results/path_recipe/compare.py      # prints the table and writes it into README.md
+
+For every variant with runs here and in ../runs (the current recipe's committed rows): DS per
+seed under each recipe, and the paired per-route difference next - current (drif.report.paired,
+as the claims checks compute it), per seed and pooled over the seeds both have. Runs made on
+CPUs of different feature levels drove suites that differ in 11 of 220 routes; the pairs use
+the shared routes only, and the last column says how many there were.
+"""
+import os
+import re
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from drif.report import load_runs, paired  # noqa: E402
+
+
+def table() -> str:
+    nxt = load_runs(HERE)
+    cur = load_runs(os.path.join(HERE, ".."))
+    lines = ["| row | seeds | DS current recipe | DS next recipe | paired DS next - current, per seed | pooled | routes |",
+             "|---|---|---|---|---|---|---|"]
+    for name in sorted(set(nxt) & set(cur)):
+        seeds = sorted(set(nxt[name]) & set(cur[name]))
+        if not seeds:
+            continue
+        per = []
+        for s in seeds:
+            r = paired({"next": {s: nxt[name][s]}, "cur": {s: cur[name][s]}}, "next", "cur", "DS")
+            per.append(f"{r[0]:+.2f} ± {r[1]:.2f}")
+        pooled = paired({"next": {s: nxt[name][s] for s in seeds}, "cur": {s: cur[name][s] for s in seeds}},
+                        "next", "cur", "DS")
+        ds = lambda runs: ", ".join(f"{runs[name][s]['metrics']['DS']:.2f}" for s in seeds)  # noqa: E731
+        lines.append(f"| `{name}` | {', '.join(map(str, seeds))} | {ds(cur)} | {ds(nxt)} | {'; '.join(per)} "
+                     f"| {pooled[0]:+.2f} ± {pooled[1]:.2f} | {pooled[2]} |")
+    return "\n".join(lines)
+
+
+def main():
+    text = table()
+    path = os.path.join(HERE, "README.md")
+    with open(path) as f:
+        readme = f.read()
+    new = re.sub(r"<!-- compare:start -->.*<!-- compare:end -->",
+                 lambda _: "<!-- compare:start -->\n" + text + "\n<!-- compare:end -->", readme, flags=re.S)
+    with open(path + ".tmp", "w") as f:
+        f.write(new)
+    os.replace(path + ".tmp", path)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
