@@ -3,7 +3,8 @@
     python results/path_recipe/status.py
 
 One row per run: its commit, wall time per stage (from run.json; "reused" where the stage's
-artifact existed), DS. The sum is the measured part of the sweep: every shared artifact is built
+artifact existed, "--" for a stage the run does not have: a rule-based row has no training), DS.
+The sum is the measured part of the sweep: every shared artifact is built
 by the first run that needs it, so the sum over a complete sweep made one run at a time is the
 sweep's wall time (the rule rows' seeds 1-2 reuse the seed-0 evaluation and add nothing).
 """
@@ -32,7 +33,7 @@ def table(runs) -> str:
             w, reused = p["wall_time_s"], set(p.get("reused_stages") or ())
             if (p.get("evaluation") or {}).get("reused"):
                 reused.add("eval")
-            cells = ["reused" if s in reused else f"{w.get(s, 0.0):.0f}" for s in STAGES]
+            cells = ["--" if s not in w else "reused" if s in reused else f"{w[s]:.0f}" for s in STAGES]   # -- : no such stage
             t = sum(w.get(s, 0.0) for s in STAGES if s not in reused)
             total += t
             lines.append(f"| `{name}` | {seed} | {p.get('git_sha', '?')[:7]} | " + " | ".join(cells)
