@@ -9,14 +9,13 @@ CPUs of different feature levels drove suites that differ in 11 of 220 routes; t
 the shared routes only, and the last column says how many there were.
 """
 import os
-import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, paired  # noqa: E402
+from drif.report import load_runs, paired, write_block  # noqa: E402
 
 
 def table() -> str:
@@ -42,14 +41,7 @@ def table() -> str:
 
 def main():
     text = table()
-    path = os.path.join(HERE, "README.md")
-    with open(path) as f:
-        readme = f.read()
-    new = re.sub(r"<!-- compare:start -->.*<!-- compare:end -->",
-                 lambda _: "<!-- compare:start -->\n" + text + "\n<!-- compare:end -->", readme, flags=re.S)
-    with open(path + ".tmp", "w") as f:
-        f.write(new)
-    os.replace(path + ".tmp", path)
+    write_block(os.path.join(HERE, "README.md"), "compare", text)
     print(text)
 
 

@@ -9,14 +9,13 @@ by the first run that needs it, so the sum over a complete sweep made one run at
 sweep's wall time (the rule rows' seeds 1-2 reuse the seed-0 evaluation and add nothing).
 """
 import os
-import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs  # noqa: E402
+from drif.report import load_runs, write_block  # noqa: E402
 
 LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single", "wo_static", "wo_risk", "r3", "r1_r2", "absolute", "stage2_aux")
 RULE = ("expert", "sanity_stop", "sanity_cruise")
@@ -46,17 +45,9 @@ def table(runs) -> str:
 
 
 def main():
-    runs = load_runs(HERE)
-    path = os.path.join(HERE, "README.md")
-    with open(path) as f:
-        text = f.read()
-    new = re.sub(r"<!-- status:start -->.*<!-- status:end -->",
-                 lambda _: "<!-- status:start -->\n" + table(runs) + "\n<!-- status:end -->", text, flags=re.S)
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(new)
-    os.replace(tmp, path)
-    print(table(runs))
+    text = table(load_runs(HERE))
+    write_block(os.path.join(HERE, "README.md"), "status", text)
+    print(text)
 
 
 if __name__ == "__main__":

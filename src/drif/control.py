@@ -3,8 +3,8 @@
 Lateral: pure pursuit on the waypoint polyline, or on the path checkpoints when the agent gives
 them (TF++: a path spaced in metres stays long while the ego stands or creeps, where time-spaced
 waypoints bunch at the ego and pure pursuit aims a metre away, or not at all). Longitudinal: PI
-control of speed, with a full-brake mode near standstill. Expert and learned agents drive through this same controller,
-so they are judged by the same actuation (TF++ style).
+control of speed, with a full-brake mode near standstill. Expert and learned agents drive
+through this same controller, so they are judged by the same actuation (TF++ style).
 """
 from __future__ import annotations
 

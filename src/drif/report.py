@@ -199,6 +199,18 @@ def _write(path, text):
     os.replace(tmp, path)
 
 
+def write_block(readme: str, name: str, body: str) -> bool:
+    """Replace what stands between ``<!-- name:start -->`` and ``<!-- name:end -->`` in
+    ``readme`` with ``body`` (atomic rename). False, and nothing written, without both markers."""
+    with open(readme) as f:
+        text = f.read()
+    a, b = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
+    if a not in text or b not in text:
+        return False
+    _write(readme, text[: text.index(a) + len(a)] + "\n" + body + "\n" + text[text.index(b):])
+    return True
+
+
 def bar_chart(table, columns, title, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -266,12 +278,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
-        with open(readme) as f:
-            text = f.read()
-        a, b = "<!-- tables:start -->", "<!-- tables:end -->"
-        if a in text and b in text:
-            new = text[: text.index(a) + len(a)] + "\n" + "\n".join(md_all) + "\n" + text[text.index(b):]
-            _write(readme, new)
+        write_block(readme, "tables", "\n".join(md_all))
     return out
 
 
