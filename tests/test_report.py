@@ -55,7 +55,7 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     ds = [json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]["DS"] for k in range(3)]
     assert f"| drif | {ds[0]:.2f}, {ds[1]:.2f}, {ds[2]:.2f} | {np.mean(ds):.2f} | {np.std(ds, ddof=1):.2f}" in extra
     assert "- drif - absolute: +3.37" in extra                    # the paper's gap, 88.78 - 85.41
-    assert "| drif | 2 |  |  |  | 10 | 7 | 17 |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
+    assert f"| `drif` | 2 | ? | -- | -- | -- | 10 | 7 | 17 | {ds[2]:.2f} |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
     lines = [ln for ln in extra.splitlines() if ln.startswith("| drif | 3 | 120 |")]
     crash = 100.0 * np.mean([json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]
                              ["CRoute"] for k in range(3)]) / 100.0
@@ -122,6 +122,24 @@ def test_sweep_projection_counts_shared_artifacts_once_and_names_what_is_missing
     total = 100 + 38 + 55 * 6 + 22 * 21 + 30 * 9 + 40 * 30 + 200
     assert f"Projected: {total} s" in md
     assert "left out: rule row sanity_stop, rule row sanity_cruise" in md
+
+
+def test_wall_times_mark_reused_and_absent_stages_and_leave_them_out_of_the_sum():
+    from drif.report import wall_times
+
+    def run(w, reused=None, ev=None, ds=50.0):
+        return {"metrics": {"DS": ds}, "provenance": {"wall_time_s": w, "reused_stages": reused,
+                                                      "evaluation": ev or {}, "git_sha": "abcdef123"}}
+    runs = {"drif": {0: run({"collect": 100, "label": 10, "stage1": 50, "stage2": 20, "eval": 30}, []),
+                     1: run({"collect": 0.2, "label": 0.1, "stage1": 40, "stage2": 20, "eval": 30}, ["collect", "label"])},
+            "old": {0: run({"collect": 0.3, "label": 7, "stage1": 1, "stage2": 5, "eval": 5})},   # no reused_stages: by time
+            "expert": {0: run({"eval": 60}, None, {"reused": True}, 100.0)}}
+    md = wall_times(runs, order=("expert", "drif"))
+    rows = [line for line in md.splitlines() if line.startswith("| `")]
+    assert rows[0] == "| `expert` | 0 | abcdef1 | -- | -- | -- | -- | reused | 0 | 100.00 |"
+    assert rows[2] == "| `drif` | 1 | abcdef1 | reused | reused | 40 | 20 | 30 | 90 | 50.00 |"
+    assert rows[3] == "| `old` | 0 | abcdef1 | reused | 7 | reused | 5 | 5 | 17 | 50.00 |"
+    assert "4 runs, 0.09 h (5 min) in all." in md       # 210 + 90 + 17 s
 
 
 def test_suite_check_names_runs_that_drove_other_routes():

@@ -273,7 +273,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs) + "\n"
+    extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs, order=list(dict.fromkeys([*t1["rows"], *in_tables]))) + "\n"
              + sweep_projection(runs, in_tables))
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
@@ -365,29 +365,6 @@ def failure_modes(runs: dict) -> str:
     return md.getvalue()
 
 
-def wall_times(runs: dict) -> str:
-    """Measured wall time of every committed run, per stage, and the sweep total they add up to."""
-    rows, total = [], 0.0
-    for name in sorted(runs):
-        for seed in sorted(runs[name]):
-            prov = runs[name][seed]["provenance"]
-            w = dict(prov.get("wall_time_s") or {})
-            if (prov.get("evaluation") or {}).get("reused"):
-                w.pop("eval", None)               # a cached evaluation: its cost is counted where it was built
-            t = sum(float(v) for v in w.values())
-            total += t
-            rows.append((name, seed, w, t))
-    md = io.StringIO()
-    md.write("**Wall time per run** (seconds, from each run's provenance; a stage another run already "
-             "built reads as its reuse time, a reused evaluation is left blank)\n\n| run | seed | collect | label | stage1 | stage2 | eval | total |\n"
-             "|---|---|---|---|---|---|---|---|\n")
-    for name, seed, w, t in rows:
-        md.write(f"| {name} | {seed} | " + " | ".join(f"{w[k]:.0f}" if k in w else "" for k in
-                                                        ("collect", "label", "stage1", "stage2", "eval")) + f" | {t:.0f} |\n")
-    md.write(f"\n{len(rows)} runs, {total / 3600:.2f} h ({total / 60:.0f} min) in all.\n")
-    return md.getvalue()
-
-
 #: What the full sweep (11 variants x 3 seeds) builds: one dataset; four label caches (4-frame with
 #: R1+R2+R3, R3 only and R1+R2; 1-frame); a stage-1 checkpoint per input kind (4- and 1-frame) and
 #: seed; a stage 2 and a closed-loop evaluation per learned variant and seed (9 of the 30 stage-2
@@ -399,6 +376,43 @@ RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")
 #: builder was rerun since) has no build time.
 REUSED_BELOW_S = 5.0
 AUX_KEPT = ("tfpp", "tfpp_single", "stage2_aux")
+
+
+STAGES = ("collect", "label", "stage1", "stage2", "eval")
+
+
+def reused_of(prov: dict) -> set:
+    """The stages a run did not build but read from a cache (its time there is a reuse, no cost).
+    Runs that predate ``provenance.reused_stages`` are judged by time (see ``REUSED_BELOW_S``)."""
+    w, listed = prov.get("wall_time_s") or {}, prov.get("reused_stages")
+    out = set(listed) if listed is not None else {
+        s for s in ("collect", "label", "stage1") if s in w and float(w[s]) < REUSED_BELOW_S}
+    if (prov.get("evaluation") or {}).get("reused"):
+        out.add("eval")                    # a cached evaluation: its cost is counted where it was built
+    return out
+
+
+def wall_times(runs: dict, order=None) -> str:
+    """Measured wall time of every run, per stage, and the sweep total they add up to: every shared
+    artifact is built by the first run that needs it, so over a sweep made one run at a time the
+    sum is the sweep's wall time. ``order``: run names first, in this order (the rest sorted)."""
+    names = [n for n in (order or ()) if n in runs] + sorted(set(runs) - set(order or ()))
+    md = io.StringIO()
+    md.write("**Wall time per run** (seconds, from each run's provenance; \"reused\": the stage's artifact "
+             "existed, \"--\": the run has no such stage, e.g. a rule-based row has no training)\n\n"
+             "| run | seed | commit | " + " | ".join(STAGES) + " | total | DS |\n|---|---|---|" + "---|" * (len(STAGES) + 2) + "\n")
+    total, n = 0.0, 0
+    for name in names:
+        for seed in sorted(runs[name]):
+            prov = runs[name][seed]["provenance"]
+            w, reused = prov.get("wall_time_s") or {}, reused_of(prov)
+            t = sum(float(w[s]) for s in STAGES if s in w and s not in reused)
+            total, n = total + t, n + 1
+            cells = ["--" if s not in w else "reused" if s in reused else f"{float(w[s]):.0f}" for s in STAGES]
+            md.write(f"| `{name}` | {seed} | {(prov.get('git_sha') or '?')[:7]} | " + " | ".join(cells)
+                     + f" | {t:.0f} | {fmt(runs[name][seed]['metrics'].get('DS'), None)} |\n")
+    md.write(f"\n{n} runs, {total / 3600:.2f} h ({total / 60:.0f} min) in all.\n")
+    return md.getvalue()
 
 
 def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str:
@@ -425,10 +439,9 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
                 into[ekey] = max(into.get(ekey, 0.0), float(t_eval))
             if name in RULE_ROWS:
                 continue
-            reused = prov.get("reused_stages")       # recorded by newer runs; older ones: judged by time
+            reused = reused_of(prov)
             for stage, key in art_of.items():
-                was_reused = stage in reused if reused is not None else float(w.get(stage, 0.0)) < REUSED_BELOW_S
-                if stage in w and key in art and not was_reused:                    # a reuse is no build time
+                if stage in w and key in art and stage not in reused:               # a reuse is no build time
                     built[stage][art[key]] = max(built[stage].get(art[key], 0.0), float(w[stage]))
             if "stage2" in w:
                 stage2["stage2 (aux kept)" if name in AUX_KEPT else "stage2"].append(float(w["stage2"]))
