@@ -55,6 +55,7 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     ds = [json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]["DS"] for k in range(3)]
     assert f"| drif | {ds[0]:.2f}, {ds[1]:.2f}, {ds[2]:.2f} | {np.mean(ds):.2f} | {np.std(ds, ddof=1):.2f}" in extra
     assert "- drif - absolute: +3.37" in extra                    # the paper's gap, 88.78 - 85.41
+    assert extra.index("| `drif` | 0 |") < extra.index("| `absolute` | 0 |")   # the paper's rows in the yaml order
     assert f"| `drif` | 2 | ? | -- | -- | -- | 10 | 7 | 17 | {ds[2]:.2f} |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
     lines = [ln for ln in extra.splitlines() if ln.startswith("| drif | 3 | 120 |")]
     crash = 100.0 * np.mean([json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]

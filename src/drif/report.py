@@ -273,8 +273,9 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n" + wall_times(runs, order=list(dict.fromkeys([*t1["rows"], *in_tables]))) + "\n"
-             + sweep_projection(runs, in_tables))
+    order = list(dict.fromkeys([*t1["rows"], *(k for t in ab["tables"].values() for k in t["rows"])]))  # the paper's, as listed
+    extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n"
+             + wall_times(runs, order) + "\n" + sweep_projection(runs, in_tables))
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
