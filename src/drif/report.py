@@ -259,7 +259,7 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
             bar_chart(table, columns, caption, os.path.join(results, "figures", f"{key}.png"))
         md_all.append(r["md"])
         out[key] = table
-    in_tables = set(t1["rows"]) | {k for t in ab["tables"].values() for k in t["rows"]}
+    in_tables = list(dict.fromkeys([*t1["rows"], *(k for t in ab["tables"].values() for k in t["rows"])]))  # as listed
     beyond = sorted(n for n in runs if n not in in_tables)
     if beyond:                      # runs of experiments the paper does not have, e.g. +augment=shift_rotate
         cols = ["DS", "SR", "CRoute", "MA_mean"]
@@ -273,9 +273,8 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
         out["beyond_paper"] = table
     paper_ds = {**{k: (v["paper"] or [None])[0] for k, v in t1["rows"].items()},
                 **{k: v["paper"][0] for t in ab["tables"].values() for k, v in t["rows"].items()}}
-    order = list(dict.fromkeys([*t1["rows"], *(k for t in ab["tables"].values() for k in t["rows"])]))  # the paper's, as listed
     extra = (suite_check(runs) + "\n" + seed_spread(runs, paper_ds) + "\n" + failure_modes(runs) + "\n"
-             + wall_times(runs, order) + "\n" + sweep_projection(runs, in_tables))
+             + wall_times(runs, in_tables) + "\n" + sweep_projection(runs, set(in_tables)))
     _write(os.path.join(results, "tables", "seed_spread_and_wall_time.md"), extra)
     md_all.append(extra)
     if readme and os.path.exists(readme):
