@@ -1,5 +1,7 @@
 """The benchmark: layouts, suites, scenario events, background traffic, determinism."""
 import copy
+import hashlib
+import json
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from drif.agents.base import SanityCruise, SanityStop
 from drif.agents.expert import Expert
 from drif.control import Controller
 from drif.evaluate import evaluate, run_route
+from drif.run import numpy_simd
 from drif.scoring import ABILITIES, score_route
 from drif.sim import layouts as L
 from drif.sim.env import DrifEnv
@@ -52,9 +55,18 @@ def test_layouts_build(name):
         assert any(lay.conflicts("E2", b) for b in lay.paths if b[0] != "E")
 
 
-def test_suite_is_deterministic_spread_and_disjoint_from_training():
+#: sha256 of the default suite as ``drif.run`` writes it (``suite.json``): what the committed
+#: next-recipe runs drove, built alike on an AVX2-only AMD EPYC and, with drif's numpy pin, on an
+#: AVX-512 Intel Xeon (without the pin that Xeon builds the earlier runs' suite, 06b74b8b...)
+DEFAULT_SUITE_SHA = "66ff6fc14194ce0e06cbf45b26b8513fc00b7f96493c91f42c98317c7291f389"
+
+
+def test_suite_is_deterministic_across_cpus_spread_and_disjoint_from_training():
     a, b = make_suite(2024, 220), make_suite(2024, 220)
     assert a == b and len(a) == 220
+    digest = hashlib.sha256(json.dumps(a, indent=1).encode()).hexdigest()
+    assert digest == DEFAULT_SUITE_SHA, ("this machine builds another route suite than the committed runs drove: "
+                                         f"numpy's kernels here round differently ({numpy_simd()})")
     counts = {t: sum(r["scenario"] == t for r in a) for t in SCENARIOS}
     assert min(counts.values()) >= 15
     for ab in ABILITIES:
