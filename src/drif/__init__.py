@@ -4,8 +4,9 @@ Importing drif keeps numpy off its AVX-512 kernels, so that an AVX-512 machine's
 computes what an AVX2 machine's does: numpy picks its float64 kernels (sin, cos, arctan2, exp,
 ...) by CPU feature level, and the AVX-512 ones can round differently in the last bit. Before
 this pin an AVX2-only machine built 11 of 220 routes of the suite differently from the earlier
-machines (presumably AVX-512 ones; their level was not recorded). (Expected from numpy's dispatch, not checked: no AVX-512 machine was at hand. On an
-AVX2 machine, switching numpy's AVX2 kernels off as well leaves the suite as it is.)
+machines. Checked on an AVX-512 Xeon: with the pin it builds the AVX2 machine's suite and
+training data, without it the earlier machines' suite (``tests/test_sim.py`` holds the digest).
+On an AVX2 machine, switching numpy's AVX2 kernels off as well leaves the suite as it is.
 The pin takes effect only if it is set before numpy is first imported (``python -m drif.run``,
 ``drif.report``, ``drif.figures`` and ``drif.collect`` import drif first, and worker processes
 inherit the environment); a value already in the environment is left as it is, and so is

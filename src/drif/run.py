@@ -190,8 +190,8 @@ def numpy_simd() -> list[str] | None:
 def cpu_level() -> dict:
     """The CPU, numpy's SIMD targets and torch's CPU capability this process runs with, and the
     numerics variables in its environment (``drif.NUMERICS_ENV``). A route suite built on an
-    AVX2-only CPU differed from the earlier (presumably AVX-512) machines' in 11 of 220 routes
-    before numpy was pinned (drif/__init__)."""
+    AVX2-only CPU differed from the earlier (AVX-512) machines' in 11 of 220 routes before
+    numpy was pinned (drif/__init__)."""
     import platform
     model = None
     try:
