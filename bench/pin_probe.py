@@ -6,7 +6,8 @@ only in one environment variable; prints a hash of the weights and the output pe
 
 The first row runs twice: its two hashes show the noise floor (equal on this project's
 machines). A hash equal to the first row's: the setting leaves this machine's training as it is (drif pins
-none of these; see drif/__init__). Asserts nothing.
+none of these; see drif/__init__). The last row pins the two that change an AVX-512 Xeon's
+training, so its hash can be compared across CPU types (the first line names this one). Asserts nothing.
 """
 import argparse
 import hashlib
@@ -17,7 +18,8 @@ import sys
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 SETTINGS = {"as drif runs (no torch-side pin)": {}, "as drif runs, again": {}, "MKL_CBWR=AVX2": {"MKL_CBWR": "AVX2"},
             "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
-            "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
+            "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"},
+            "MKL_CBWR=AVX2 ONEDNN_MAX_CPU_ISA=AVX2": {"MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2"}}
 
 
 def child() -> None:
@@ -60,6 +62,9 @@ def main():
         return child()
     sys.path.insert(0, os.path.join(ROOT, "src"))
     from drif import NUMERICS_ENV
+    from drif.run import cpu_level
+    lvl = cpu_level()
+    print(f"{lvl['model']}; numpy {' '.join(lvl['numpy_simd'] or [])}; torch {lvl['torch_cpu']}")
     base = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV[2:]}     # the torch-side ones
     for label, change in SETTINGS.items():
         out = subprocess.run([sys.executable, __file__, "--child"], env=dict(base, **change), capture_output=True, text=True)
