@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -16,8 +18,15 @@ def _run(tmp, *args, variants="drif,wo_risk"):
     return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900, cwd=tmp)
 
 
-def test_smoke_sweep_runs_end_to_end_and_resumes(tmp_path):
-    first = _run(tmp_path)
+@pytest.fixture(scope="module")
+def smoke_sweep(tmp_path_factory):
+    """One smoke sweep of drif and wo_risk, trained once for the tests below that read it."""
+    tmp = tmp_path_factory.mktemp("sweep")
+    return tmp, _run(tmp)
+
+
+def test_smoke_sweep_runs_end_to_end_and_resumes(smoke_sweep):
+    tmp_path, first = smoke_sweep
     assert first.returncode == 0, first.stderr[-3000:]
     out = first.stdout
     assert out.count("stage 1") == 2 and "stage 1" in out and ": reused" in out   # the second variant reuses stage 1
@@ -63,9 +72,9 @@ def test_the_cache_lock_holds_under_two_concurrent_jobs(tmp_path):
     assert len((tmp_path / "builds.log").read_text().split()) == 1
 
 
-def test_figures_from_a_trained_smoke_run(tmp_path):
+def test_figures_from_a_trained_smoke_run(smoke_sweep):
     """Fig. 4 (risk fields) and a closed-loop GIF from the smoke sweep's run."""
-    r = _run(tmp_path, variants="drif")
+    tmp_path, r = smoke_sweep
     assert r.returncode == 0, r.stderr[-2000:]
     from drif.figures import draw_animation, draw_risk_fields
     run = str(tmp_path / "results" / "runs" / "drif" / "seed_0")
