@@ -1,7 +1,6 @@
 """The benchmark: layouts, suites, scenario events, background traffic, determinism."""
 import copy
 import hashlib
-import json
 
 import numpy as np
 import pytest
@@ -15,7 +14,7 @@ from drif.scoring import ABILITIES, score_route
 from drif.sim import layouts as L
 from drif.sim.env import DrifEnv
 from drif.sim.geometry import box_corners
-from drif.sim.routes import make_route, make_suite, smoke_suite
+from drif.sim.routes import make_route, make_suite, smoke_suite, write_suite
 from drif.sim.scenarios import SCENARIOS
 
 
@@ -61,10 +60,11 @@ def test_layouts_build(name):
 DEFAULT_SUITE_SHA = "66ff6fc14194ce0e06cbf45b26b8513fc00b7f96493c91f42c98317c7291f389"
 
 
-def test_suite_is_deterministic_across_cpus_spread_and_disjoint_from_training():
+def test_suite_is_deterministic_across_cpus_spread_and_disjoint_from_training(tmp_path):
     a, b = make_suite(2024, 220), make_suite(2024, 220)
     assert a == b and len(a) == 220
-    digest = hashlib.sha256(json.dumps(a, indent=1).encode()).hexdigest()
+    write_suite(a, str(tmp_path / "suite.json"))
+    digest = hashlib.sha256((tmp_path / "suite.json").read_bytes()).hexdigest()
     assert digest == DEFAULT_SUITE_SHA, ("this machine builds another route suite than the committed runs drove: "
                                          f"numpy's kernels here round differently ({numpy_simd()})")
     counts = {t: sum(r["scenario"] == t for r in a) for t in SCENARIOS}
