@@ -2,9 +2,9 @@
 
     python results/cpu_type/compare.py
 
-Rows: `drif` seed 2 of the next recipe as the AMD EPYC made it (../path_recipe/runs/drif/seed_2)
-and as the Intel Xeon made it (runs/drif/seed_2, the same command), then every Xeon-made row of
-../path_recipe at seed 2 paired against each of the two. The paired differences use
+Rows: `drif` of the next recipe as the AMD EPYC made it (../path_recipe/runs/drif/seed_<s>) and
+as the Intel Xeon made it (runs/drif/seed_<s>, the same command), for each seed made here; then,
+per seed, every Xeon-made row of ../path_recipe paired against each of the two. The paired differences use
 drif.report.paired, as the claims checks do.
 """
 import os
@@ -17,31 +17,30 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from drif.report import load_runs, paired_cells  # noqa: E402
 
-SEED = 2
-
-
 def main():
     recipe = load_runs(os.path.join(HERE, "..", "path_recipe"))
-    xeon = load_runs(HERE)["drif"][SEED]
-    runs = {"drif (EPYC)": recipe["drif"][SEED], "drif (Xeon)": xeon}
-    print("| run | CPU | torch | stage 1 | stage 2 s | eval s | evaluation key | val ADE | val pair acc | DS | SR | CRoute | Coll./km |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, r in runs.items():
-        p, m = r["provenance"], r["metrics"]
-        cpu, w, val = p["cpu"], p["wall_time_s"], p.get("val_metrics") or {}
-        print(f"| `{name}` | {cpu['model']} | {cpu['torch_cpu']} | `{os.path.basename(p['artifacts']['stage1'])}` | "
-              f"{w['stage2']:.0f} | {w['eval']:.0f} | `{p['evaluation']['key']}` | {val.get('ADE', float('nan')):.3f} | "
-              f"{val.get('pair_acc', float('nan')):.3f} | {m['DS']:.2f} | {m['SR']:.2f} | {m['CRoute']:.2f} | {m['Coll_per_km']:.2f} |")
+    xeon = load_runs(HERE)["drif"]
+    print("| run | seed | CPU | torch | stage 1 | stage 2 s | eval s | evaluation key | val ADE | val pair acc | DS | SR | CRoute | Coll./km |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for seed in sorted(xeon):
+        for name, r in (("drif (EPYC)", recipe["drif"][seed]), ("drif (Xeon)", xeon[seed])):
+            p, m = r["provenance"], r["metrics"]
+            cpu, w, val = p["cpu"], p["wall_time_s"], p.get("val_metrics") or {}
+            print(f"| `{name}` | {seed} | {cpu['model']} | {cpu['torch_cpu']} | `{os.path.basename(p['artifacts']['stage1'])}` | "
+                  f"{w['stage2']:.0f} | {w['eval']:.0f} | `{p['evaluation']['key']}` | {val.get('ADE', float('nan')):.3f} | "
+                  f"{val.get('pair_acc', float('nan')):.3f} | {m['DS']:.2f} | {m['SR']:.2f} | {m['CRoute']:.2f} | {m['Coll_per_km']:.2f} |")
     print()
-    xeon_rows = sorted(n for n, seeds in recipe.items() if SEED in seeds and n != "drif"
-                       and "Xeon" in (seeds[SEED]["provenance"].get("cpu") or {}).get("model", ""))
-    print(f"| comparison (seed {SEED}) | DS | SR | CRoute |")
-    print("|---|---|---|---|")
-    runs.update({n: recipe[n][SEED] for n in xeon_rows})
-    pairs = [("drif (Xeon)", "drif (EPYC)")] + [(c, n) for n in xeon_rows for c in ("drif (EPYC)", "drif (Xeon)")]
-    for better, worse in pairs:
-        part = {k: {SEED: runs[k]} for k in (better, worse)}
-        print(f"| `{better}` − `{worse}` | " + " | ".join(paired_cells(part, better, worse)) + " |")
+    print("| comparison | seed | DS | SR | CRoute |")
+    print("|---|---|---|---|---|")
+    for seed in sorted(xeon):
+        runs = {"drif (EPYC)": recipe["drif"][seed], "drif (Xeon)": xeon[seed]}
+        rows = sorted(n for n, seeds in recipe.items() if seed in seeds and n != "drif"
+                      and "Xeon" in (seeds[seed]["provenance"].get("cpu") or {}).get("model", ""))
+        runs.update({n: recipe[n][seed] for n in rows})
+        pairs = [("drif (Xeon)", "drif (EPYC)")] + [(c, n) for n in rows for c in ("drif (EPYC)", "drif (Xeon)")]
+        for better, worse in pairs:
+            part = {k: {seed: runs[k]} for k in (better, worse)}
+            print(f"| `{better}` − `{worse}` | {seed} | " + " | ".join(paired_cells(part, better, worse)) + " |")
 
 
 if __name__ == "__main__":
