@@ -17,6 +17,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from drif.report import load_runs, paired_cells  # noqa: E402
 
+
 def main():
     recipe = load_runs(os.path.join(HERE, "..", "path_recipe"))
     xeon = load_runs(HERE)["drif"]
