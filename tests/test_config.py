@@ -15,11 +15,13 @@ from drif.run import CONF_DIR, ConfigError, agent_factory, validate
 ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF_DIR, "ablation", "*.yaml")))
 
 
-#: The recipe of every run in results/runs/ (the default): steering along the waypoints, whose
-#: training spacing was declared 0.5 s (README, Status)
+#: The recipe of every run in results/blind_recipe/ (the default before the path checkpoints):
+#: steering along the waypoints, whose training spacing was declared 0.5 s (README, Status)
 BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5")
-#: The next recipe (results/path_recipe/): path checkpoints, waypoints 0.4 s apart as declared
+#: The default recipe (results/runs/, made as results/path_recipe/README.md says): path checkpoints,
+#: waypoints 0.4 s apart as declared. Spelled out, it composes what the default composes.
 PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4")
+ROOT = os.path.dirname(CONF_DIR)
 
 
 def _compose(*overrides):
@@ -37,6 +39,23 @@ def test_every_ablation_composes(name):
 def test_default_is_drif_at_default_scale():
     cfg = _compose()
     assert cfg.name == "drif" and cfg.scale.name == "default" and cfg.bench.n_routes == 220
+    assert _compose() == _compose(*PATH_RECIPE)                 # spelled out, the same config
+
+
+COMMITTED = sorted(glob.glob(os.path.join(ROOT, "results", "runs", "*", "seed_*", "config.yaml")))
+
+
+@pytest.mark.skipif(not COMMITTED, reason="no committed runs in this checkout")
+def test_the_default_commands_find_every_committed_run():
+    """``python -m drif.run +ablation=<name> seed=<s>`` composes the settings each run in
+    results/runs/ was made with, so it finds the run and skips instead of remaking it."""
+    from omegaconf import OmegaConf
+    from drif.run import config_diff
+    assert len(COMMITTED) == 39                                # 10 learned variants and 3 rule rows, seeds 0-2
+    for saved in COMMITTED:
+        name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
+        made = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == [], saved
 
 
 @pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])
@@ -211,16 +230,17 @@ def test_recovery_data_is_its_own_dataset_and_stage1_and_leaves_the_default_alon
 
 def test_path_checkpoints_need_a_point_and_a_positive_spacing():
     validate(_compose("scale=smoke", *PATH_RECIPE))
-    assert _compose("scale=smoke").model.heads.plan.path is None            # off by default
+    assert _compose("scale=smoke").model.heads.plan.path.n_points == 20     # on by default
+    assert _compose("scale=smoke", "path=none").model.heads.plan.path is None
     for bad in ("model.heads.plan.path.n_points=0", "model.heads.plan.path.spacing=0"):
         with pytest.raises(ConfigError, match="model.heads.plan.path"):
             validate(_compose("scale=smoke", *PATH_RECIPE, bad))
 
 
 def test_training_waypoints_are_a_whole_number_of_logged_frames_apart():
-    """The default 0.4 s is two 0.2 s frames; 0.5 s (the committed runs' setting, 0.4 s in fact)
-    stays accepted so they can be remade; anything else off the frame grid is refused."""
-    assert _compose("scale=smoke").data.waypoint_dt == 0.5 and _compose("scale=smoke", *PATH_RECIPE).data.waypoint_dt == 0.4
+    """The default 0.4 s is two 0.2 s frames; 0.5 s (the archived blind recipe's setting, 0.4 s in
+    fact) stays accepted so its runs can be remade; anything else off the frame grid is refused."""
+    assert _compose("scale=smoke").data.waypoint_dt == 0.4 and _compose("scale=smoke", *BEFORE_PATH).data.waypoint_dt == 0.5
     validate(_compose("scale=smoke", "data.waypoint_dt=0.5"))
     validate(_compose("scale=smoke", "data.waypoint_dt=0.6"))
     for bad in ("data.waypoint_dt=0.3", "data.waypoint_dt=0", "data.stride=5 data.waypoint_dt=0.4"):
@@ -230,8 +250,9 @@ def test_training_waypoints_are_a_whole_number_of_logged_frames_apart():
 
 def test_the_waypoint_spacing_keys_the_labels_and_the_committed_spacing_finds_the_committed_cache():
     from drif.pipeline import artifacts, frame_config
-    new, old = _compose("+ablation=drif", *PATH_RECIPE), _compose("+ablation=drif")
+    new, old = _compose("+ablation=drif"), _compose("+ablation=drif", *BEFORE_PATH)
     assert frame_config(new).waypoint_dt == 0.4 and frame_config(old).waypoint_dt == 0.5
-    assert os.path.basename(artifacts(old)["labels"]) == "33af14588da6"     # the committed runs' 4-frame labels
+    assert os.path.basename(artifacts(old)["labels"]) == "33af14588da6"     # the blind recipe's 4-frame labels
+    assert os.path.basename(artifacts(new)["labels"]) == "2e6ecc3c9505"     # the default's (results/runs/)
     assert artifacts(new)["labels"] != artifacts(old)["labels"]
     assert artifacts(new)["stage1"] == artifacts(old)["stage1"]             # stage 1 reads no waypoint or risk label

@@ -281,7 +281,7 @@ def test_path_checkpoints_are_a_keyed_opt_in_output_trained_where_valid_and_driv
     from drif.config import ABSENT_AT
     from drif.losses import plan_loss
     from drif.pipeline import _meta, _model_key, artifacts
-    path, plain = _cfg("drif", "path=tfpp"), _cfg("drif")
+    path, plain = _cfg("drif"), _cfg("drif", "path=none")             # on in the default
     assert ABSENT_AT["model.heads.plan.path"] is None and plain.model.heads.plan.path is None
     assert "path" not in _model_key(plain)["heads"]["plan"] and _model_key(path)["heads"]["plan"]["path"]["n_points"] == 20
     assert stage1_key(path, "d") == stage1_key(plain, "d")                # stage 1 has no planner

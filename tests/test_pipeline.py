@@ -12,7 +12,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def _run(tmp, *args, variants="drif,wo_risk"):
     cmd = [sys.executable, "-m", "drif.run", "-m", f"+ablation={variants}", "scale=smoke", "bench.n_routes=2",
-           "bench.scenarios=[HardBrake,SignalizedJunction]", "data.train_routes=3", "data.stride=3",
+           "bench.scenarios=[HardBrake,SignalizedJunction]", "data.train_routes=3", "data.stride=3", "data.waypoint_dt=0.6",
            f"paths.results={tmp}/results", f"paths.cache={tmp}/cache", "progress=false", *args]
     env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
     return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900, cwd=tmp)

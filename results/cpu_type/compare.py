@@ -2,9 +2,9 @@
 
     python results/cpu_type/compare.py
 
-Rows: `drif` of the next recipe as the AMD EPYC made it (../path_recipe/runs/drif/seed_<s>) and
+Rows: `drif` of the next recipe (now the default) as the AMD EPYC made it (../runs/drif/seed_<s>) and
 as the Intel Xeon made it (runs/drif/seed_<s>, the same command), for each seed made here; then,
-per seed, every Xeon-made row of ../path_recipe paired against each of the two. The paired differences use
+per seed, every Xeon-made row of ../runs paired against each of the two. The paired differences use
 drif.report.paired, as the claims checks do.
 """
 import os
@@ -19,7 +19,7 @@ from drif.report import load_runs, paired_cells  # noqa: E402
 
 
 def main():
-    recipe = load_runs(os.path.join(HERE, "..", "path_recipe"))
+    recipe = load_runs(os.path.join(HERE, ".."))
     xeon = load_runs(HERE)["drif"]
     print("| run | seed | CPU | torch | stage 1 | stage 2 s | eval s | evaluation key | val ADE | val pair acc | DS | SR | CRoute | Coll./km |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")

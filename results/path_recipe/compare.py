@@ -1,8 +1,10 @@
-"""Prints each row of the next recipe against the same row under the current recipe (no simulation).
+"""Prints each row of the next recipe against the same row under the recipe before (no simulation).
 
     python results/path_recipe/compare.py      # prints the table and writes it into README.md
 
-For every variant with runs here and in ../runs (the current recipe's committed rows): DS per
+The next recipe's runs are the default's since the switch (../runs); the recipe before it,
+called "current" below as when this was written, is archived in ../blind_recipe/runs.
+For every variant with runs in both: DS per
 seed under each recipe, and the paired per-route difference next - current (drif.report.paired,
 as the claims checks compute it), per seed and pooled over the seeds both have. Runs made on
 CPUs of different feature levels drove suites that differ in 11 of 220 routes; the pairs use
@@ -19,8 +21,8 @@ from drif.report import load_runs, paired, write_block  # noqa: E402
 
 
 def table() -> str:
-    nxt = load_runs(HERE)
-    cur = load_runs(os.path.join(HERE, ".."))
+    nxt = load_runs(os.path.join(HERE, ".."))
+    cur = load_runs(os.path.join(HERE, "..", "blind_recipe"))
     lines = ["| row | seeds | DS current recipe | DS next recipe | paired DS next - current, per seed | pooled | routes |",
              "|---|---|---|---|---|---|---|"]
     for name in sorted(set(nxt) & set(cur)):

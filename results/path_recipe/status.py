@@ -2,6 +2,7 @@
 
     python results/path_recipe/status.py
 
+The runs this folder collected are the default's since the switch: they live in ../runs/.
 One row per run: its commit, wall time per stage (from run.json; "reused" where the stage's
 artifact existed, "--" for a stage the run does not have: a rule-based row has no training), DS.
 The sum is the measured part of the sweep: every shared artifact is built
@@ -29,7 +30,7 @@ def table(runs) -> str:
 
 
 def main():
-    text = table(load_runs(HERE))
+    text = table(load_runs(os.path.join(HERE, "..")))
     write_block(os.path.join(HERE, "README.md"), "status", text)
     print(text)
 

@@ -46,9 +46,9 @@ class DataConfig:
     workers: int = 0
     perturb: Optional[PerturbConfig] = None   # DART-style recovery data while collecting: +perturb=dart
     # seconds between training waypoints (and the risk labels' future steps): a whole number of
-    # logged frames (stride x 0.1 s). conf/config.yaml keeps 0.5, the committed runs' setting, whose
-    # waypoints were in fact 0.4 s apart (round(2.5) = 2 frames) while the risk labels read them as
-    # 0.5 s (README, Status); the next recipe sets 0.4
+    # logged frames (stride x 0.1 s). 0.5 is the archived blind recipe's setting (results/blind_recipe/),
+    # whose waypoints were in fact 0.4 s apart (round(2.5) = 2 frames) while the risk labels read
+    # them as 0.5 s (README, "The waypoint spacing")
     waypoint_dt: float = 0.4
 
 
@@ -81,7 +81,7 @@ class RiskHeadConfig:
 class PlanHeadConfig:
     n_waypoints: int = 8
     decoder: str = "mlp"              # mlp (the committed runs) | gru (TF++'s, steps towards the navigation point)
-    path: Optional[PathConfig] = None  # path=tfpp: steer along predicted path checkpoints (the next recipe)
+    path: Optional[PathConfig] = None  # path=tfpp (conf/config.yaml's default): steer along predicted path checkpoints
 
 
 @dataclass

@@ -226,6 +226,8 @@ def main(argv=None):
                     help="frame index (default: the frame, of every 5th, with the most R1+R2 candidates)")
     lg.add_argument("--cache", default="cache/datasets")
     lg.add_argument("--out", default="results/figures/label_generation.png")
+    lg.add_argument("--waypoint-dt", type=float, default=None,
+                    help="seconds between the risk labels' future steps (default: the default recipe's data.waypoint_dt)")
     rf = sub.add_parser("risk_fields", help="qualitative risk fields of a trained run (the paper's Fig. 4)")
     rf.add_argument("--run", default="results/runs/drif/seed_0")
     rf.add_argument("--out", default="results/figures/risk_fields.png")
@@ -246,7 +248,8 @@ def main(argv=None):
         cfg = CollectConfig(n_routes=1, stride=2, scenarios=(a.scenario,), workers=1)
         collect(cfg, a.cache, progress=False)
         root = os.path.join(a.cache, dataset_id(cfg))
-    ds = ShardDataset(root, FrameConfig())
+    from drif.config import DataConfig
+    ds = ShardDataset(root, FrameConfig(waypoint_dt=a.waypoint_dt or DataConfig().waypoint_dt))
     if a.frame is None:                 # the frame (of every 5th) with the most R1 + R2 candidates
         k = max(range(0, len(ds), 5), key=lambda i: int((ds[i]["risk"]["classes"] >= 2).sum()))
     else:

@@ -66,12 +66,14 @@ def validate(cfg: DictConfig) -> None:
     from drif.sim.env import DT
     period, dt = int(cfg.data.stride) * DT, float(cfg.data.waypoint_dt)
     if dt != LEGACY_WAYPOINT_DT and (dt <= 0 or abs(dt / period - round(dt / period)) > 1e-6):
+        k = max(1, int(dt / period)) if dt > 0 else 1
         raise ConfigError(f"data.waypoint_dt={dt}: training waypoints must be a whole number of logged frames "
-                          f"apart (data.stride={cfg.data.stride} logs every {period:.1f} s), e.g. 0.4")
+                          f"apart (data.stride={cfg.data.stride} logs every {period:.1f} s), e.g. "
+                          f"{k * period:.1f} or {(k + 1) * period:.1f}")
     path = cfg.model.heads.plan.path
     if path is not None and (int(path.n_points) < 1 or float(path.spacing) <= 0):
         raise ConfigError(f"model.heads.plan.path: n_points={path.n_points}, spacing={path.spacing}; it needs at "
-                          "least one point and a positive spacing (+path=tfpp: 20 points every 1.0 m)")
+                          "least one point and a positive spacing (path=tfpp: 20 points every 1.0 m)")
 
 
 def suite_for(cfg: DictConfig) -> list[dict]:

@@ -1,9 +1,9 @@
 name: tfpp_single
 seed: 1
-force: true
+force: false
 progress: false
 paths:
-  results: results
+  results: results/staging
   cache: cache
 scale:
   name: default
@@ -12,6 +12,7 @@ scale:
   stage1_epochs: 3
   stage2_epochs: 2
   batch_size: 32
+  dense_stride: 1
 bench:
   seed: 2024
   n_routes: 220
@@ -38,6 +39,8 @@ data:
     res: 1.0
   val_fraction: 0.1
   workers: 0
+  perturb: null
+  waypoint_dt: 0.4
 model:
   encoder:
     kind: small_cnn
@@ -45,14 +48,20 @@ model:
   heads:
     aux:
       n_rays: 360
+      hidden: 32
     static: null
     risk: null
     plan:
       n_waypoints: 8
+      decoder: mlp
+      path:
+        n_points: 20
+        spacing: 1.0
   blind:
   - speed
   - accel
   - yaw_rate
+  dense_stride: 1
 train:
   stage1:
     epochs: 3
