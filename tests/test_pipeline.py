@@ -39,6 +39,12 @@ def test_smoke_sweep_runs_end_to_end_and_resumes(smoke_sweep):
     a = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())["provenance"]["artifacts"]
     b = json.loads((tmp_path / "results/runs/wo_risk/seed_0/run.json").read_text())["provenance"]["artifacts"]
     assert a["stage1"] == b["stage1"] and a["dataset"] == b["dataset"]
+    import hashlib
+    sha = {n: json.loads((tmp_path / f"results/runs/{n}/seed_0/run.json").read_text())["provenance"]["checkpoint_sha256"]
+           for n in ("drif", "wo_risk")}
+    assert sha["drif"]["stage1"] == sha["wo_risk"]["stage1"] and sha["drif"]["stage2"] != sha["wo_risk"]["stage2"]
+    final = (tmp_path / "results/runs/drif/seed_0/checkpoints/final.pt").read_bytes()
+    assert sha["drif"]["stage2"] == hashlib.sha256(final).hexdigest()[:16]      # the bytes the run evaluated
     reused = sorted(json.loads((tmp_path / f"results/runs/{n}/seed_0/run.json").read_text())["provenance"]["reused_stages"]
                     for n in ("drif", "wo_risk"))
     assert reused[0] == [] and {"collect", "label", "stage1"} <= set(reused[1])       # the builder, the reuser

@@ -229,6 +229,19 @@ def _atomic_text(path: str, text: str) -> None:
     os.replace(tmp, path)
 
 
+def checkpoint_digests(train_info: dict) -> dict:
+    """sha256 (first 16 hex digits) of the stage-1 and stage-2 checkpoints a run used, so that two
+    runs of one config can tell whether they trained the same weights (a cache key hashes the
+    config, not the bytes: the same key on two machines may hold other weights)."""
+    out = {}
+    s1, s2 = train_info.get("stage1"), train_info.get("ckpt")
+    for stage, path in (("stage1", s1 and os.path.join(s1, "final.pt")), ("stage2", s2)):
+        if path and os.path.isfile(path):
+            with open(path, "rb") as f:
+                out[stage] = hashlib.sha256(f.read()).hexdigest()[:16]
+    return out
+
+
 def run(cfg: DictConfig) -> dict:
     from drif.evaluate import evaluate
     from drif import scoring
@@ -307,6 +320,7 @@ def run(cfg: DictConfig) -> dict:
                                                 {k: train_info[k] for k in ("dataset", "labels", "stage1", "stage2", "ckpt")
                                                  if k in train_info})),
                               "evaluation": eval_info,
+                              "checkpoint_sha256": None if train_info is None else checkpoint_digests(train_info),
                               "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
     _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
