@@ -1,5 +1,6 @@
 """The learned pipeline end to end on a tiny smoke sweep: collect -> label -> stage 1 -> stage 2
 -> closed loop, for two variants sharing data and stage 1; a second invocation skips everything."""
+import hashlib
 import json
 import os
 import subprocess
@@ -39,7 +40,6 @@ def test_smoke_sweep_runs_end_to_end_and_resumes(smoke_sweep):
     a = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())["provenance"]["artifacts"]
     b = json.loads((tmp_path / "results/runs/wo_risk/seed_0/run.json").read_text())["provenance"]["artifacts"]
     assert a["stage1"] == b["stage1"] and a["dataset"] == b["dataset"]
-    import hashlib
     sha = {n: json.loads((tmp_path / f"results/runs/{n}/seed_0/run.json").read_text())["provenance"]["checkpoint_sha256"]
            for n in ("drif", "wo_risk")}
     assert sha["drif"]["stage1"] == sha["wo_risk"]["stage1"] and sha["drif"]["stage2"] != sha["wo_risk"]["stage2"]

@@ -217,6 +217,7 @@ ABILITY_SCENARIOS = {"Merge": "OnRampMerge", "Overtake": "StoppedVehicle", "EmgB
 def main(argv=None):
     from drif.collect import CollectConfig, collect, dataset_id
     from drif.dataset import FrameConfig, ShardDataset
+    from drif.config import DataConfig
     ap = argparse.ArgumentParser(prog="python -m drif.figures")
     sub = ap.add_subparsers(dest="what", required=True)
     lg = sub.add_parser("label_generation", help="the pairwise label-generation figure for one frame")
@@ -226,8 +227,8 @@ def main(argv=None):
                     help="frame index (default: the frame, of every 5th, with the most R1+R2 candidates)")
     lg.add_argument("--cache", default="cache/datasets")
     lg.add_argument("--out", default="results/figures/label_generation.png")
-    lg.add_argument("--waypoint-dt", type=float, default=None,
-                    help="seconds between the risk labels' future steps (default: the default recipe's data.waypoint_dt)")
+    lg.add_argument("--waypoint-dt", type=float, default=DataConfig().waypoint_dt,
+                    help="seconds between the risk labels' future steps (default: the schema's data.waypoint_dt)")
     rf = sub.add_parser("risk_fields", help="qualitative risk fields of a trained run (the paper's Fig. 4)")
     rf.add_argument("--run", default="results/runs/drif/seed_0")
     rf.add_argument("--out", default="results/figures/risk_fields.png")
@@ -248,8 +249,7 @@ def main(argv=None):
         cfg = CollectConfig(n_routes=1, stride=2, scenarios=(a.scenario,), workers=1)
         collect(cfg, a.cache, progress=False)
         root = os.path.join(a.cache, dataset_id(cfg))
-    from drif.config import DataConfig
-    ds = ShardDataset(root, FrameConfig(waypoint_dt=a.waypoint_dt or DataConfig().waypoint_dt))
+    ds = ShardDataset(root, FrameConfig(waypoint_dt=a.waypoint_dt))
     if a.frame is None:                 # the frame (of every 5th) with the most R1 + R2 candidates
         k = max(range(0, len(ds), 5), key=lambda i: int((ds[i]["risk"]["classes"] >= 2).sum()))
     else:
