@@ -88,6 +88,24 @@ def test_claim_intervals_cover_seed_to_seed_variation():
     assert paired_cells(one, "a", "missing") == ["--", "--", "--"]      # a row without runs: cells marked
 
 
+def test_a_chain_claim_takes_the_verdict_of_its_weakest_link():
+    """R3 < R1+R2 < R1+R2+R3: a link whose mean is below 0 makes the chain unsupported, even when
+    another link, above 0, has the lower lower bound (its wider interval)."""
+    from drif.report import _all, verdict
+
+    def recs(scores):
+        return [{"route_id": f"r{k}", "scores": {"score_composed": float(s)}, "drif": {}} for k, s in enumerate(scores)]
+    base = np.linspace(40, 60, 50)
+    runs = {"r3": {}, "r1_r2": {}, "drif": {}}
+    for seed, (up, down) in enumerate([(20.0, -1.0), (-15.0, 0.5), (1.0, -0.5)]):
+        runs["r3"][seed] = {"records": recs(base)}
+        runs["r1_r2"][seed] = {"records": recs(base + up)}         # link 1: +2.0, a wide interval
+        runs["drif"][seed] = {"records": recs(base + up + down)}   # link 2: -0.33, a narrow one
+    res = _all(runs, [("r1_r2", "r3"), ("drif", "r1_r2")], "DS")
+    assert res[4] == ("drif", "r1_r2") and res[0] < 0
+    assert verdict(res[:4]).startswith("not supported")
+
+
 def test_runs_outside_the_papers_tables_get_their_own_table(tmp_path):
     res = str(tmp_path / "results")
     base = np.random.default_rng(1).uniform(30, 90, 30)

@@ -1,11 +1,17 @@
-"""Prints the tables of this experiment's README from the run folders (no simulation, no training).
+"""Writes the tables of this experiment's README from the run folders (no simulation, no training).
 
-    python results/cpu_type/compare.py
+    python results/cpu_type/compare.py      # prints the tables and writes them into README.md
 
-Rows: `drif` of the next recipe (now the default) as the AMD EPYC made it (../runs/drif/seed_<s>) and
-as the Intel Xeon made it (runs/drif/seed_<s>, the same command), for each seed made here; then,
-per seed, every Xeon-made row of ../runs paired against each of the two. The paired differences use
-drif.report.paired, as the claims checks do.
+Three sets of `drif` runs of the default recipe, all with the same command and seed:
+
+- "EPYC, before f6a1bb3": the rows the default's tables held until they were replaced
+  (before_refactor/runs/drif/seed_<s>), made on an AMD EPYC (AVX2) before the refactor f6a1bb3;
+- "EPYC, current": the default's rows now (../runs/drif/seed_<s>), made on an AMD EPYC after it;
+- "Xeon": made on an Intel Xeon (AVX-512) after it (runs/drif/seed_<s>), seeds 0 and 2.
+
+Then the paired differences between them (per seed and pooled over the seeds both have), and,
+per seed, every Xeon-made row of ../runs against the EPYC's current `drif` and the Xeon's.
+The paired differences use drif.report.paired, as the claims checks do.
 """
 import os
 import sys
@@ -15,33 +21,64 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, paired_cells  # noqa: E402
+from drif.report import load_runs, paired_cells, write_block  # noqa: E402
+
+PRE, CUR, XEON = "drif (EPYC, before f6a1bb3)", "drif (EPYC, current)", "drif (Xeon)"
+
+
+def runs_table(sets: dict) -> str:
+    lines = ["| run | seed | commit | CPU | torch | stage 1 | stage 2 s | eval s | evaluation key | val ADE | val pair acc | DS | SR | CRoute | Coll./km |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for seed in sorted(set().union(*(s.keys() for s in sets.values()))):
+        for name, by_seed in sets.items():
+            if seed not in by_seed:
+                continue
+            p, m = by_seed[seed]["provenance"], by_seed[seed]["metrics"]
+            cpu, w, val = p["cpu"], p["wall_time_s"], p.get("val_metrics") or {}
+            lines.append(
+                f"| `{name}` | {seed} | {p['git_sha'][:7]} | {cpu['model']} | {cpu['torch_cpu']} | "
+                f"`{os.path.basename(p['artifacts']['stage1'])}` | {w['stage2']:.0f} | {w['eval']:.0f} | "
+                f"`{p['evaluation']['key']}` | {val.get('ADE', float('nan')):.3f} | {val.get('pair_acc', float('nan')):.3f} | "
+                f"{m['DS']:.2f} | {m['SR']:.2f} | {m['CRoute']:.2f} | {m['Coll_per_km']:.2f} |")
+    return "\n".join(lines)
+
+
+def controls_table(sets: dict) -> str:
+    lines = ["| comparison | what differs | seed | DS | SR | CRoute |", "|---|---|---|---|---|---|"]
+    for better, worse, what in ((CUR, PRE, "the code (and a rebuilt stage 1)"),
+                                (XEON, CUR, "the CPU type (same code)"),
+                                (XEON, PRE, "both")):
+        seeds = sorted(set(sets[better]) & set(sets[worse]))
+        for part in [[s] for s in seeds] + [seeds]:
+            runs = {k: {s: sets[k][s] for s in part} for k in (better, worse)}
+            label = str(part[0]) if len(part) == 1 else "pooled " + ", ".join(map(str, part))
+            lines.append(f"| `{better}` − `{worse}` | {what} | {label} | " + " | ".join(paired_cells(runs, better, worse)) + " |")
+    return "\n".join(lines)
+
+
+def xeon_rows_table(recipe: dict, sets: dict) -> str:
+    lines = ["| comparison | seed | DS | SR | CRoute |", "|---|---|---|---|---|"]
+    for seed in sorted(sets[XEON]):
+        rows = sorted(n for n, seeds in recipe.items() if seed in seeds and n != "drif"
+                      and "Xeon" in (seeds[seed]["provenance"].get("cpu") or {}).get("model", ""))
+        runs = {CUR: sets[CUR], XEON: sets[XEON]} | {n: recipe[n] for n in rows}
+        for n in rows:
+            for c in (CUR, XEON):
+                part = {k: {seed: runs[k][seed]} for k in (c, n)}
+                lines.append(f"| `{c}` − `{n}` | {seed} | " + " | ".join(paired_cells(part, c, n)) + " |")
+    return "\n".join(lines)
 
 
 def main():
     recipe = load_runs(os.path.join(HERE, ".."))
-    xeon = load_runs(HERE)["drif"]
-    print("| run | seed | CPU | torch | stage 1 | stage 2 s | eval s | evaluation key | val ADE | val pair acc | DS | SR | CRoute | Coll./km |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for seed in sorted(xeon):
-        for name, r in (("drif (EPYC)", recipe["drif"][seed]), ("drif (Xeon)", xeon[seed])):
-            p, m = r["provenance"], r["metrics"]
-            cpu, w, val = p["cpu"], p["wall_time_s"], p.get("val_metrics") or {}
-            print(f"| `{name}` | {seed} | {cpu['model']} | {cpu['torch_cpu']} | `{os.path.basename(p['artifacts']['stage1'])}` | "
-                  f"{w['stage2']:.0f} | {w['eval']:.0f} | `{p['evaluation']['key']}` | {val.get('ADE', float('nan')):.3f} | "
-                  f"{val.get('pair_acc', float('nan')):.3f} | {m['DS']:.2f} | {m['SR']:.2f} | {m['CRoute']:.2f} | {m['Coll_per_km']:.2f} |")
-    print()
-    print("| comparison | seed | DS | SR | CRoute |")
-    print("|---|---|---|---|---|")
-    for seed in sorted(xeon):
-        runs = {"drif (EPYC)": recipe["drif"][seed], "drif (Xeon)": xeon[seed]}
-        rows = sorted(n for n, seeds in recipe.items() if seed in seeds and n != "drif"
-                      and "Xeon" in (seeds[seed]["provenance"].get("cpu") or {}).get("model", ""))
-        runs.update({n: recipe[n][seed] for n in rows})
-        pairs = [("drif (Xeon)", "drif (EPYC)")] + [(c, n) for n in rows for c in ("drif (EPYC)", "drif (Xeon)")]
-        for better, worse in pairs:
-            part = {k: {seed: runs[k]} for k in (better, worse)}
-            print(f"| `{better}` − `{worse}` | {seed} | " + " | ".join(paired_cells(part, better, worse)) + " |")
+    sets = {PRE: load_runs(os.path.join(HERE, "before_refactor"))["drif"],
+            CUR: recipe["drif"],
+            XEON: load_runs(HERE)["drif"]}
+    readme = os.path.join(HERE, "README.md")
+    for block, text in (("runs", runs_table(sets)), ("controls", controls_table(sets)),
+                        ("xeon_rows", xeon_rows_table(recipe, sets))):
+        write_block(readme, block, text)
+        print(text + "\n")
 
 
 if __name__ == "__main__":

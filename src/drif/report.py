@@ -176,7 +176,8 @@ def render(table: list[dict], columns: list, caption: str, claims: list) -> dict
         for text, res, v in claims:
             detail = "" if res is None else (f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
                                              + (", one seed: the interval covers routes, not seeds" if res[3] < 2
-                                                else f", {res[3]} seeds"))
+                                                else f", {res[3]} seeds")
+                                             + (f"; weakest link {res[4][0]} - {res[4][1]}" if len(res) > 4 else ""))
             md.write(f"- {text}: **{v}**{detail}\n")
     return {"md": md.getvalue(), "tex": tex.getvalue(), "csv": rows_csv}
 
@@ -471,12 +472,19 @@ def sweep_projection(runs: dict, paper_names: set, budget_h: float = 6.0) -> str
     return md.getvalue()
 
 
+VERDICT_RANK = ("contradicted", "not supported", "weakly supported", "supported")
+
+
 def _all(runs, pairs, metric):
-    """A chain claim holds if every link holds: report the weakest link."""
+    """A chain claim holds only as far as every link holds: report the weakest link, the one with
+    the weakest verdict (a link whose mean is below 0 outranks one whose interval merely reaches
+    it), then the lowest lower bound; the link's names are appended to the result."""
     res = [paired(runs, a, b, metric) for a, b in pairs]
     if any(r is None for r in res):
         return None
-    return min(res, key=lambda r: r[0] - r[1])
+    rank = lambda r: next(i for i, v in enumerate(VERDICT_RANK) if verdict(r).startswith(v))  # noqa: E731
+    k = min(range(len(res)), key=lambda i: (rank(res[i]), res[i][0] - res[i][1]))
+    return res[k] + (pairs[k],)
 
 
 def main(argv=None):

@@ -3,7 +3,7 @@ seed: 1
 force: false
 progress: false
 paths:
-  results: results/staging
+  results: results/staging_ctl
   cache: cache
 scale:
   name: default

@@ -1,9 +1,9 @@
 name: drif
-seed: 0
+seed: 1
 force: false
 progress: false
 paths:
-  results: results/staging_ctl
+  results: results/staging
   cache: cache
 scale:
   name: default

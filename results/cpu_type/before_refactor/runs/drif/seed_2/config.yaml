@@ -1,9 +1,9 @@
 name: drif
-seed: 1
+seed: 2
 force: false
 progress: false
 paths:
-  results: results/staging_ctl
+  results: results/staging
   cache: cache
 scale:
   name: default
