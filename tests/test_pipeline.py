@@ -87,6 +87,15 @@ def test_figures_from_a_trained_smoke_run(smoke_sweep):
     png = draw_risk_fields(run, str(tmp_path / "rf.png"), types=["OnRampMerge", "LaneDrop", "HighwayExit"])
     gif = draw_animation(run, "HardBrake", str(tmp_path / "a.gif"), max_frames=5, every=2)
     assert os.path.getsize(png) > 10_000 and os.path.getsize(gif) > 1_000
+    # a committed run folder without its checkpoint (checkpoints are not committed): one line naming the fix
+    bare = tmp_path / "bare" / "runs" / "drif" / "seed_0"
+    bare.mkdir(parents=True)
+    summary = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())
+    summary["provenance"]["artifacts"]["stage2"] = str(tmp_path / "gone")
+    (bare / "run.json").write_text(json.dumps(summary))
+    with pytest.raises(SystemExit, match=r"checkpoint of .*bare.*remake the run first: python -m drif.run "
+                                         r"\+ablation=drif seed=0 force=true"):
+        draw_risk_fields(str(bare), str(tmp_path / "rf2.png"))
     # the same checkpoint evaluated again with an agent option: no training, its own evaluation
     ck = os.path.join(run, "checkpoints", "final.pt")
     again = _run(tmp_path, f"agent.checkpoint={ck}", "+creep=tfpp", "name=drif_creep", variants="drif")

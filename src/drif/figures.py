@@ -96,12 +96,20 @@ def _run_artifacts(run: str) -> dict:
         raise SystemExit(f"drif.figures: {p} not found; run the variant first (python -m drif.run +ablation=drif)")
     import json
     with open(p) as f:
-        art = json.load(f)["provenance"].get("artifacts")
+        summary = json.load(f)
+    art = summary["provenance"].get("artifacts")
     if not art:
         raise SystemExit(f"drif.figures: {run} is not a learned variant (no checkpoints)")
     here = os.path.join(run, "checkpoints")
     if os.path.exists(os.path.join(here, "final.pt")):     # the run folder was moved since it ran
         art = dict(art, stage2=here)
+    remake = f"python -m drif.run +ablation={summary.get('name', '<name>')} seed={summary.get('seed', 0)} force=true"
+    ckpt = os.path.join(art["stage2"], "final.pt")
+    for what, path in (("checkpoint", ckpt if os.path.exists(ckpt) else os.path.join(here, "final.pt")),
+                       ("label cache", art["labels"]),
+                       ("dataset", art["dataset"])):
+        if not os.path.exists(path):     # checkpoints and caches are not committed
+            raise SystemExit(f"drif.figures: the {what} of {run} is not here ({path}); remake the run first: {remake}")
     return art
 
 
