@@ -256,3 +256,6 @@ def test_the_waypoint_spacing_keys_the_labels_and_the_committed_spacing_finds_th
     assert os.path.basename(artifacts(new)["labels"]) == "2e6ecc3c9505"     # the default's (results/runs/)
     assert artifacts(new)["labels"] != artifacts(old)["labels"]
     assert artifacts(new)["stage1"] == artifacts(old)["stage1"]             # stage 1 reads no waypoint or risk label
+    # a reader built with no arguments (ShardDataset(root), the figures) reads the default's spacing
+    from drif.dataset import FrameConfig
+    assert FrameConfig().waypoint_dt == frame_config(new).waypoint_dt

@@ -12,7 +12,7 @@ from hydra.core.config_store import ConfigStore
 
 from drif.augment import AugmentConfig
 from drif.collect import PerturbConfig
-from drif.dataset import PathConfig
+from drif.dataset import WAYPOINT_DT, PathConfig
 from drif.sensor import GridConfig
 
 AGENTS = ("drif", "expert", "sanity_stop", "sanity_cruise")
@@ -49,7 +49,7 @@ class DataConfig:
     # logged frames (stride x 0.1 s). 0.5 is the archived blind recipe's setting (results/blind_recipe/),
     # whose waypoints were in fact 0.4 s apart (round(2.5) = 2 frames) while the risk labels read
     # them as 0.5 s (README, "The waypoint spacing")
-    waypoint_dt: float = 0.4
+    waypoint_dt: float = WAYPOINT_DT
 
 
 @dataclass

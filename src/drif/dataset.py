@@ -25,13 +25,19 @@ from drif.sim.env import COMMANDS
 LIGHT_STATES = ("green", "amber", "red")
 
 
+#: Seconds between training waypoints, and between the risk labels' future steps: two logged
+#: frames at the default stride (2 x 0.1 s). The one default of ``data.waypoint_dt``
+#: (``drif.config.DataConfig``) and of ``FrameConfig``.
+WAYPOINT_DT = 0.4
+
+
 @dataclass
 class FrameConfig:
     grid: GridConfig = field(default_factory=GridConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     risk: RiskConfig = field(default_factory=RiskConfig)
     n_waypoints: int = 8
-    waypoint_dt: float = 0.5
+    waypoint_dt: float = WAYPOINT_DT
     seed: int = 0
 
 
