@@ -55,6 +55,8 @@ def test_report_tables_missing_cells_and_claims(tmp_path):
     ds = [json.load(open(os.path.join(res, "runs", "drif", f"seed_{k}", "run.json")))["metrics"]["DS"] for k in range(3)]
     assert f"| drif | {ds[0]:.2f}, {ds[1]:.2f}, {ds[2]:.2f} | {np.mean(ds):.2f} | {np.std(ds, ddof=1):.2f}" in extra
     assert "- drif - absolute: +3.37" in extra                    # the paper's gap, 88.78 - 85.41
+    row = [ln for ln in extra.splitlines() if ln.startswith("| drif - absolute | +3.37 | ")][0].split(" | ")
+    assert row[3] in ("yes", "no") and row[4] == "3" and (row[6].rstrip(" |").isdigit() or row[6].startswith("more"))
     assert extra.index("| `drif` | 0 |") < extra.index("| `absolute` | 0 |")   # the paper's rows in the yaml order
     assert f"| `drif` | 2 | ? | -- | -- | -- | 10 | 7 | 17 | {ds[2]:.2f} |" in extra and "6 runs, 0.03 h (2 min) in all" in extra
     lines = [ln for ln in extra.splitlines() if ln.startswith("| drif | 3 | 120 |")]
@@ -175,3 +177,11 @@ def test_suite_check_names_runs_that_drove_other_routes():
     assert "- b s1: 8 of 10 route ids shared, 2 others" in text and "a s0" not in text.split("these did not")[1]
     assert paired(runs, "a", "b", "DS")[2] == 18            # the pairing keeps only the shared routes
     assert "All 2 runs drove the same routes." in suite_check({"a": runs["a"]})
+
+
+def test_seeds_to_resolve_is_the_first_t_interval_narrower_than_the_gap():
+    from drif.report import T975, seeds_to_resolve
+    assert seeds_to_resolve(4.76, 3.13) == 12                    # 2.201 * 4.76 / sqrt(12) = 3.02 < 3.13 < 3.20 at 11
+    assert T975[10] * 4.76 / 11 ** 0.5 > 3.13
+    assert seeds_to_resolve(0.0, 1.0) == 2 and seeds_to_resolve(10.0, -30.0) == 3
+    assert seeds_to_resolve(6.58, 1.48) is None                  # more than 20 seeds

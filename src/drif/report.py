@@ -20,7 +20,8 @@ import os
 import numpy as np
 from omegaconf import OmegaConf
 
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+        11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093, 20: 2.086}
 LABELS = {"DS": "DS", "SR": "SR", "Eff": "Eff.", "CRoute": "CRoute", "Coll_per_km": "Coll./km", "Merge": "Merge",
           "Overtake": "Overtake", "EmgBrake": "EmgBrake", "GiveWay": "GiveWay", "TSign": "TSign", "MA_mean": "MA-Mean"}
 LOWER_IS_BETTER = {"CRoute", "Coll_per_km"}
@@ -84,11 +85,9 @@ def per_route(records: list, metric: str) -> dict:
     return out
 
 
-def paired(runs, better: str, worse: str, metric: str):
-    """Mean and 95 % CI of the per-route difference better - worse (sign-flipped for lower-is-better),
-    pooled over the seeds both have. None if either is missing."""
-    if better not in runs or worse not in runs:
-        return None
+def route_differences(runs, better: str, worse: str, metric: str) -> tuple[list, list]:
+    """The per-route differences better - worse on the routes both drove, pooled over the seeds
+    both have (sign-flipped for lower-is-better), and their mean per seed."""
     diffs, per_seed = [], []
     for seed in sorted(set(runs[better]) & set(runs[worse])):
         a = per_route(runs[better][seed]["records"], metric)
@@ -97,6 +96,24 @@ def paired(runs, better: str, worse: str, metric: str):
         diffs += d_seed
         if d_seed:
             per_seed.append(float(np.mean(d_seed)))
+    return diffs, per_seed
+
+
+def seeds_to_resolve(sd: float, gap: float, most: int = 21) -> int | None:
+    """The fewest seeds whose t interval of the per-seed mean difference, at the standard
+    deviation ``sd`` measured, is narrower than ``|gap|``; None if more than ``most - 1``."""
+    for n in range(2, most):
+        if T975[n - 1] * sd / math.sqrt(n) < abs(gap):
+            return n
+    return None
+
+
+def paired(runs, better: str, worse: str, metric: str):
+    """Mean and 95 % CI of the per-route difference better - worse (sign-flipped for lower-is-better),
+    pooled over the seeds both have. None if either is missing."""
+    if better not in runs or worse not in runs:
+        return None
+    diffs, per_seed = route_differences(runs, better, worse, metric)
     if not diffs:
         return None
     d = np.array(diffs)
@@ -328,7 +345,7 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
     ref = spread.get("drif")
     md.write("\nThe paper's DS gaps between the rows its claims compare"
              + (f", against `drif`'s seed std ({ref:.2f}):" if ref is not None else " (no `drif` spread yet):") + "\n\n")
-    seen = set()
+    seen, rows = set(), []
     for text, metric, pairs in claims:
         for a, b in pairs:
             if (a, b) in seen or a not in paper_rows or b not in paper_rows:
@@ -340,6 +357,29 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
             gap = pa - pb
             judge = "" if ref is None else (f" — {abs(gap) / ref:.1f}x the seed std" if ref > 0 else "")
             md.write(f"- {a} - {b}: {gap:+.2f}{judge}\n")
+            rows.append((a, b, gap))
+    md.write("\nWould more seeds resolve the paper's gaps? Our paired DS difference for the same pairs (pooled "
+             "over the seeds both rows have, as in the claims checks), whether the paper's gap lies inside its "
+             "interval, the standard deviation of the per-seed mean differences, and the fewest seeds whose "
+             "t interval at that deviation would be narrower than the paper's gap (the route-level interval "
+             "shrinks with them and is smaller already). A deviation from three seeds is itself uncertain (its 95 % "
+             "range is about 0.5x to 6x the value), so read the counts as orders of magnitude:\n\n"
+             "| pair | paper | ours | paper's gap inside ours? | seeds | sd of per-seed differences | seeds to resolve the paper's gap |\n"
+             "|---|---|---|---|---|---|---|\n")
+    for a, b, gap in rows:
+        res = paired(runs, a, b, "DS")
+        if res is None:
+            md.write(f"| {a} - {b} | {gap:+.2f} | -- | -- | 0 | -- | -- |\n")
+            continue
+        per_seed = route_differences(runs, a, b, "DS")[1]
+        inside = "yes" if abs(res[0] - gap) <= res[1] else "no"
+        if len(per_seed) < 2:
+            sd_txt, need = "--", "-- (one seed)"
+        else:
+            sd = float(np.std(per_seed, ddof=1))
+            n = seeds_to_resolve(sd, gap)
+            sd_txt, need = f"{sd:.2f}", ("more than 20" if n is None else str(n))
+        md.write(f"| {a} - {b} | {gap:+.2f} | {res[0]:+.2f} ± {res[1]:.2f} | {inside} | {len(per_seed)} | {sd_txt} | {need} |\n")
     return md.getvalue()
 
 
