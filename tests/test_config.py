@@ -156,6 +156,46 @@ def test_sweep_through_submitit_local_executor(tmp_path):
         assert (tmp_path / "runs" / name / "seed_0" / "run.json").exists(), name
 
 
+def test_one_failing_variant_does_not_stop_the_others_and_the_report_marks_it_missing(tmp_path):
+    from drif.report import report
+    cmd = [sys.executable, "-m", "drif.run", "-m", "+ablation=drif,sanity_stop", "scale=smoke", "bench.n_routes=1",
+           "bench.scenarios=[HardBrake]", f"agent.checkpoint={tmp_path}/none.pt", f"paths.results={tmp_path}/results",
+           f"paths.cache={tmp_path}/cache", "bench.workers=1", "progress=false"]
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(CONF_DIR), "src"))
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "agent.checkpoint" in out.stderr                          # drif's refusal, one line
+    assert not (tmp_path / "results/runs/drif/seed_0/run.json").exists()
+    assert (tmp_path / "results/runs/sanity_stop/seed_0/run.json").exists()   # the sweep went on
+    report(str(tmp_path / "results"), os.path.join(os.path.dirname(CONF_DIR), "ablations"), None)
+    t1 = (tmp_path / "results/tables/table1.md").read_text()
+    assert "| DRiF multi-frame | 0 | -- (88.78)" in t1 and "| sanity: never moves | 1 | " in t1
+
+
+def test_a_crash_in_a_sweep_is_kept_in_error_txt_and_cleared_when_the_run_succeeds(tmp_path, monkeypatch):
+    import drif.run as R
+    cfg = _compose("+ablation=sanity_stop", "scale=smoke", "bench.n_routes=1", "bench.scenarios=[HardBrake]",
+                   f"paths.results={tmp_path}", f"paths.cache={tmp_path}/cache", "bench.workers=1", "progress=false")
+    real = R.run
+
+    def crash(c):
+        raise RuntimeError("simulated crash")
+    monkeypatch.setattr(R, "run", crash)
+    with pytest.raises(RuntimeError):
+        R.guarded(cfg, sweep=False)                                  # alone, a crash is a crash
+    assert R.guarded(cfg, sweep=True) is None                        # in a sweep it is recorded
+    err = tmp_path / "runs" / "sanity_stop" / "seed_0" / "error.txt"
+    assert "simulated crash" in err.read_text()
+    monkeypatch.setattr(R, "run", real)
+    assert R.guarded(cfg, sweep=True)["n_routes"] == 1               # re-issued: it runs, and resumes clean
+    assert not err.exists() and (err.parent / "run.json").exists()
+
+
+def test_unknown_scenario_types_fail_before_anything_runs():
+    with pytest.raises(ConfigError, match=r"bench.scenarios: unknown scenario types \['Nope'\]; use some of .*HardBrake"):
+        validate(_compose("scale=smoke", "bench.scenarios=[HardBrake,Nope]"))
+
+
 def test_importing_drif_pins_numpy_before_it_loads_and_numpy_honours_the_variable():
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NPY_DISABLE", "NPY_ENABLE"))}
     code = ("import drif, os, sys\n"

@@ -63,6 +63,10 @@ def validate(cfg: DictConfig) -> None:
     if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
         raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
                           f"{', '.join(PLAN_DECODERS)}")
+    from drif.sim.scenarios import SCENARIOS
+    unknown = [s for s in (cfg.bench.scenarios or []) if s not in SCENARIOS]
+    if unknown:
+        raise ConfigError(f"bench.scenarios: unknown scenario types {unknown}; use some of {', '.join(sorted(SCENARIOS))}")
     from drif.sim.env import DT
     period, dt = int(cfg.data.stride) * DT, float(cfg.data.waypoint_dt)
     if dt != LEGACY_WAYPOINT_DT and (dt <= 0 or abs(dt / period - round(dt / period)) > 1e-6):
@@ -323,6 +327,9 @@ def run(cfg: DictConfig) -> dict:
                               "checkpoint_sha256": None if train_info is None else checkpoint_digests(train_info),
                               "val_metrics": None if train_info is None else train_info["val"],
                               "bg_crash_ticks": int(sum(l.get("bg_crashes", 0) for l in logs))}}
+    stale = os.path.join(out, "error.txt")
+    if os.path.exists(stale):               # a crash of an earlier attempt, resumed since
+        os.remove(stale)
     _atomic_text(summary_path, json.dumps(scoring._json_safe(summary), indent=1))
     keys = ("DS", "SR", "Eff", "Comfort", "CRoute", "Coll_per_km", "MA_mean")
     print("[drif] " + "  ".join(f"{k}={metrics[k]:.2f}" for k in keys if metrics.get(k) is not None))
@@ -333,7 +340,12 @@ def run(cfg: DictConfig) -> dict:
 def main(cfg: DictConfig):
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
-    sweep = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+    return guarded(cfg, HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN)
+
+
+def guarded(cfg: DictConfig, sweep: bool):
+    """``run(cfg)``; a bad config stops with one line (exit 2), but in a sweep a failing variant
+    is reported, its traceback kept in its run folder's ``error.txt``, and the sweep goes on."""
     try:
         return run(cfg)
     except (ConfigError, NotImplementedError, FileNotFoundError) as e:
