@@ -156,6 +156,21 @@ def test_sweep_through_submitit_local_executor(tmp_path):
         assert (tmp_path / "runs" / name / "seed_0" / "run.json").exists(), name
 
 
+def test_a_parallel_joblib_sweep_gives_the_sequential_sweeps_metrics(tmp_path):
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(CONF_DIR), "src"))
+    metrics = {}
+    for launcher in ("local", "basic"):                 # hydra/launcher=local: joblib, two jobs at once
+        res = tmp_path / launcher
+        cmd = [sys.executable, "-m", "drif.run", "-m", f"hydra/launcher={launcher}", "+ablation=sanity_stop,sanity_cruise",
+               "scale=smoke", "bench.n_routes=1", "bench.scenarios=[HardBrake]", f"paths.results={res}",
+               f"paths.cache={res}/cache", "bench.workers=1", "progress=false"]
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600, cwd=tmp_path)
+        assert out.returncode == 0, out.stderr[-3000:]
+        metrics[launcher] = {n: json.loads((res / "runs" / n / "seed_0" / "metrics.json").read_text())
+                             for n in ("sanity_stop", "sanity_cruise")}
+    assert metrics["local"] == metrics["basic"]
+
+
 def test_one_failing_variant_does_not_stop_the_others_and_the_report_marks_it_missing(tmp_path):
     from drif.report import report
     cmd = [sys.executable, "-m", "drif.run", "-m", "+ablation=drif,sanity_stop", "scale=smoke", "bench.n_routes=1",
