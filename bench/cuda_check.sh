@@ -36,5 +36,5 @@ assert all(torch.isfinite(v).all() for v in ck["model"].values() if v.is_floatin
 print("checkpoint loads on the CPU, all weights finite")
 EOF
 python -m drif.run +ablation=drif scale=smoke bench.n_routes=2 'bench.scenarios=[HardBrake,SignalizedJunction]' \
-  data.train_routes=3 data.stride=3 train.device=cuda paths.results="$OUT/results" paths.cache="$OUT/cache" progress=false
+  data.train_routes=3 data.stride=3 data.waypoint_dt=0.6 train.device=cuda paths.results="$OUT/results" paths.cache="$OUT/cache" progress=false
 echo "cuda check: OK"
