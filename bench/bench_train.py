@@ -26,14 +26,31 @@ from drif.losses import compute_losses  # noqa: E402
 from drif.train import to_torch  # noqa: E402
 
 
-def _model(frames, in_ch, overrides: str = ""):
-    """The default ``drif`` model with ``overrides`` (space-separated, e.g. ``scale.dense_stride=2``)."""
+def _config(frames, overrides: str = ""):
+    """The default ``drif`` config with ``overrides`` (space-separated, e.g. ``scale.dense_stride=2``)."""
     from hydra import compose, initialize_config_dir
-    from drif.pipeline import build_model
     from drif.run import CONF_DIR  # noqa: F401  (registers the config schema)
     with initialize_config_dir(config_dir=os.path.abspath(os.path.join(ROOT, "conf")), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["+ablation=drif", f"data.frames={frames}"] + overrides.split())
-    return build_model(cfg, in_ch)
+        return compose(config_name="config", overrides=["+ablation=drif", f"data.frames={frames}"] + overrides.split())
+
+
+def _model(frames, in_ch, overrides: str = ""):
+    from drif.pipeline import build_model
+    return build_model(_config(frames, overrides), in_ch)
+
+
+def _path_cache(labels: str, frames: int):
+    """The path checkpoints of the label cache's dataset, as the default model's plan head is
+    trained on them (built if missing: poses only, seconds); None for a model without them."""
+    import json
+    from omegaconf import OmegaConf
+    from drif.dataset import PathConfig, build_path_cache
+    path = _config(frames).model.heads.plan.get("path")
+    if path is None:
+        return None
+    with open(os.path.join(labels, "index.json")) as f:
+        dataset = json.load(f)["dataset"]
+    return build_path_cache(dataset, PathConfig(**OmegaConf.to_container(path, resolve=True)), "cache/paths")
 
 
 def rate(model, heads, grid, get_batch, n_batches):
@@ -70,7 +87,8 @@ def main():
         collect(cfg, "cache/datasets", progress=False)
         a.labels = build_label_cache(os.path.join("cache/datasets", dataset_id(cfg)), FrameConfig(grid=GridConfig(res=1.0)),
                                      "cache/labels", progress=False)
-    data = CachedFrames(a.labels)
+    probe = CachedFrames(a.labels)
+    data = CachedFrames(a.labels, path=_path_cache(a.labels, probe.c - 6))
     in_ch = data.c
     models = {v: _model(in_ch - 6, in_ch, v) for v in a.variants}
     model, mc = models[a.variants[0]]

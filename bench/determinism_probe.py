@@ -43,15 +43,15 @@ def child(ablation: str, steps: int, dst: str, seed: int) -> None:
         cfg = compose(config_name="config", overrides=[f"+ablation={ablation}", f"seed={seed}"])
     os.chdir(ROOT)                                        # paths.cache is relative to the project root
     art = artifacts(cfg)
-    lab, s1 = art["labels"], os.path.join(art["stage1"], "final.pt")
-    for need in (os.path.join(lab, "index.json"), s1):
+    lab, s1, paths = art["labels"], os.path.join(art["stage1"], "final.pt"), art.get("paths")
+    for need in (os.path.join(lab, "index.json"), s1) + ((os.path.join(paths, "index.json"),) if paths else ()):
         if not os.path.exists(need):
             sys.exit(f"determinism_probe: {need} is missing; run `python -m drif.run +ablation={ablation} "
                      f"seed={seed}` once to build it")
     frames = CachedFrames(lab)
     tr, va = split(frames.meta["routes"], float(cfg.data.val_fraction))
     bs = int(cfg.train.stage2.batch_size)
-    train_data, val_data = CachedFrames(lab, tr[: steps * bs]), CachedFrames(lab, va[:bs])
+    train_data, val_data = CachedFrames(lab, tr[: steps * bs], path=paths), CachedFrames(lab, va[:bs], path=paths)
     log = []
     losses = T.compute_losses
 
