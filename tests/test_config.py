@@ -244,6 +244,21 @@ def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
         check_kernel_pins(["X86_V2", "X86_V3", "X86_V4"])
 
 
+def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_pin_is_refused():
+    env = {k: v for k, v in os.environ.items() if k != "MKL_CBWR"}
+    show = "import drif, os; print(repr(os.environ.get('MKL_CBWR')), drif.MKL_PIN_LATE)"
+    for value, expect in ((None, "'AVX2' False"), ("", "'' False"), ("COMPATIBLE", "'COMPATIBLE' False")):
+        e = env if value is None else dict(env, MKL_CBWR=value)
+        out = subprocess.run([sys.executable, "-c", show], env=e, capture_output=True, text=True)
+        assert out.stdout.strip() == expect, (value, out.stdout, out.stderr[-500:])
+    late = subprocess.run([sys.executable, "-c", "import torch; " + show], env=env, capture_output=True, text=True)
+    assert late.stdout.strip() == "'AVX2' True", late.stderr[-500:]
+    from drif.run import check_kernel_pins
+    check_kernel_pins(mkl_late=False)
+    with pytest.raises(ConfigError, match="torch was imported before drif.*MKL_CBWR=AVX2"):
+        check_kernel_pins(mkl_late=True)
+
+
 def test_an_overridden_pin_is_deliberate_and_runs(monkeypatch):
     from drif.run import check_kernel_pins, cpu_level
     monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "")      # remaking a run an AVX-512 machine made before the pin

@@ -13,11 +13,16 @@ inherit the environment); a value already in the environment is left as it is, a
 numpy's own ``NPY_ENABLE_CPU_FEATURES``. ``drif.run.check_kernel_pins`` refuses a run that got
 AVX-512 kernels anyway, and ``drif.run.cpu_level`` records what it got.
 
-Torch is not pinned. Its kernels, thread count and oneDNN's blocking choices vary with the CPU,
-so learned checkpoints and their metrics are bit-reproducible on the same CPU type only. MKL's
-reproducible mode (``MKL_CBWR=AVX2``) was tried and left out: on this project's AMD machines it
-changes training against MKL's own choice (``bench/pin_probe.py``), so the committed runs made
-on them would no longer be what the code gives, and it would still leave the rest of torch free.
+Importing drif also sets MKL's conditional numerical reproducibility (``MKL_CBWR=AVX2``) for
+torch, unless the environment has a value (an empty one lifts the pin: MKL then makes its own
+choice, as it did for the archived runs made before the pin, ``results/blind_recipe/`` and the
+other archives). ``bench/pin_probe.py`` shows it changes what torch trains on both CPU types of
+this project, and every run of the default (``results/runs/``) was made with it set on the
+command line, so with the pin the default command retrains their weights on the same CPU type.
+It must be set before torch loads MKL; ``drif.run.check_kernel_pins`` refuses a run in a
+process that imported torch before drif without a value in the environment. Torch's other
+choices (thread count, oneDNN's blocking) still vary with the CPU, so learned checkpoints and
+their metrics are bit-reproducible on the same CPU type only.
 """
 import os
 
@@ -27,8 +32,15 @@ __version__ = "0.1.0"
 NUMPY_OFF = ("X86_V4", "AVX512_ICL", "AVX512_SPR")
 #: environment variable -> value
 KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_OFF)}
+#: torch's side: MKL's reproducible branch, set unless the environment has a value
+TORCH_PINS = {"MKL_CBWR": "AVX2"}
 #: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, and the
 #: torch-side ones bench/pin_probe.py tries
 NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")
 if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", KERNEL_PINS["NPY_DISABLE_CPU_FEATURES"])
+#: True when torch was loaded before drif set MKL_CBWR, so MKL may not have seen the pin
+MKL_PIN_LATE = "torch" in __import__("sys").modules and "MKL_CBWR" not in os.environ
+for _name, _value in TORCH_PINS.items():
+    os.environ.setdefault(_name, _value)
+del _name, _value

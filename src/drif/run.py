@@ -212,11 +212,12 @@ def cpu_level() -> dict:
             "env": {k: os.environ.get(k) for k in NUMERICS_ENV}}
 
 
-def check_kernel_pins(simd: list[str] | None = None) -> None:
+def check_kernel_pins(simd: list[str] | None = None, mkl_late: bool | None = None) -> None:
     """Refuse to run when numpy uses AVX-512 kernels although drif's pin is in the environment:
     numpy was imported before drif, so the pin came too late. A pin the environment overrides
     (to remake runs an AVX-512 machine made before the pin: ``NPY_DISABLE_CPU_FEATURES=''``) is
-    deliberate; ``cpu_level`` records it in the run's provenance."""
+    deliberate; ``cpu_level`` records it in the run's provenance. Likewise for torch's pin: a
+    process that loaded torch before drif set ``MKL_CBWR`` (``drif.MKL_PIN_LATE``) is refused."""
     from drif import KERNEL_PINS, NUMPY_OFF
     bad = [f for f in ((numpy_simd() if simd is None else simd) or []) if f in NUMPY_OFF]
     pinned = all(os.environ.get(k) == v for k, v in KERNEL_PINS.items()) and "NPY_ENABLE_CPU_FEATURES" not in os.environ
@@ -224,6 +225,11 @@ def check_kernel_pins(simd: list[str] | None = None) -> None:
         raise ConfigError(f"numpy uses AVX-512 kernels ({', '.join(bad)}), so the simulator's results would differ "
                           "from other machines' in the last bit; import drif before numpy, or start with "
                           + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()) + " (and NPY_ENABLE_CPU_FEATURES unset)")
+    import drif
+    if mkl_late if mkl_late is not None else drif.MKL_PIN_LATE:
+        raise ConfigError("torch was imported before drif, so MKL may not have seen drif's MKL_CBWR=AVX2 and training "
+                          "would differ from the committed runs'; import drif before torch, or start with MKL_CBWR=AVX2 "
+                          "(MKL_CBWR= with an empty value lifts the pin)")
 
 
 def _atomic_text(path: str, text: str) -> None:
