@@ -10,8 +10,13 @@ the agent's own cost per tick is the comparable figure. Run it on an otherwise i
 read the ratios only.
 """
 import argparse
+import os
 import statistics
+import sys
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
+import drif  # noqa: E402,F401  (first: it pins numpy's and MKL's kernels before torch loads them)
 
 
 class Timed:

@@ -251,8 +251,11 @@ def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_p
         e = env if value is None else dict(env, MKL_CBWR=value)
         out = subprocess.run([sys.executable, "-c", show], env=e, capture_output=True, text=True)
         assert out.stdout.strip() == expect, (value, out.stdout, out.stderr[-500:])
-    late = subprocess.run([sys.executable, "-c", "import torch; " + show], env=env, capture_output=True, text=True)
-    assert late.stdout.strip() == "'AVX2' True", late.stderr[-500:]
+    late = subprocess.run([sys.executable, "-c", "import torch; " + show + "; import importlib; importlib.reload(drif); "
+                           "print(drif.MKL_PIN_LATE); from drif.run import check_kernel_pins; check_kernel_pins()"],
+                          env=env, capture_output=True, text=True)
+    assert late.stdout.split() == ["'AVX2'", "True", "True"], late.stderr[-500:]          # a reload keeps it
+    assert "ConfigError: torch was imported before drif" in late.stderr                  # the default path refuses
     from drif.run import check_kernel_pins
     check_kernel_pins(mkl_late=False)
     with pytest.raises(ConfigError, match="torch was imported before drif.*MKL_CBWR=AVX2"):

@@ -91,11 +91,18 @@ def test_figures_from_a_trained_smoke_run(smoke_sweep):
     bare = tmp_path / "bare" / "runs" / "drif" / "seed_0"
     bare.mkdir(parents=True)
     summary = json.loads((tmp_path / "results/runs/drif/seed_0/run.json").read_text())
-    summary["provenance"]["artifacts"]["stage2"] = str(tmp_path / "gone")
+    summary["provenance"]["artifacts"].update(stage2=str(tmp_path / "gone"), ckpt=str(tmp_path / "gone" / "final.pt"))
     (bare / "run.json").write_text(json.dumps(summary))
     with pytest.raises(SystemExit, match=r"checkpoint of .*bare.*remake the run first: python -m drif.run "
-                                         r"\+ablation=drif seed=0 force=true"):
+                                         r"\+ablation=drif scale=smoke .*force=true"):
         draw_risk_fields(str(bare), str(tmp_path / "rf2.png"))
+    job = summary["provenance"]["command"].split()
+    assert job[:4] == ["python", "-m", "drif.run", "+ablation=drif"] and "-m" not in job[3:]   # the job, not the sweep
+    rule = tmp_path / "bare" / "runs" / "sanity_stop" / "seed_0"      # a rule-based row has no checkpoint
+    rule.mkdir(parents=True)
+    (rule / "run.json").write_text(json.dumps({"name": "sanity_stop", "seed": 0, "provenance": {"artifacts": {"eval": "x"}}}))
+    with pytest.raises(SystemExit, match="not a learned variant"):
+        draw_animation(str(rule), "HardBrake", str(tmp_path / "b.gif"))
     # the same checkpoint evaluated again with an agent option: no training, its own evaluation
     ck = os.path.join(run, "checkpoints", "final.pt")
     again = _run(tmp_path, f"agent.checkpoint={ck}", "+creep=tfpp", "name=drif_creep", variants="drif")

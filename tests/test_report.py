@@ -185,3 +185,6 @@ def test_seeds_to_resolve_is_the_first_t_interval_narrower_than_the_gap():
     assert T975[10] * 4.76 / 11 ** 0.5 > 3.13
     assert seeds_to_resolve(0.0, 1.0) == 2 and seeds_to_resolve(10.0, -30.0) == 3
     assert seeds_to_resolve(6.58, 1.48) is None                  # more than 20 seeds
+    assert seeds_to_resolve(1.0, 0.0) is None                    # a gap of 0 is never resolved
+    from drif.report import t975
+    assert t975(20) == 2.086 and abs(t975(30) - 2.042) < 1e-3 and abs(t975(120) - 1.980) < 1e-3

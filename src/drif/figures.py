@@ -90,26 +90,37 @@ def draw_label_generation(frame: dict, grid, out: str, n_pairs: int = 12, seed: 
     return save_figure(fig, out, 110)
 
 
-def _run_artifacts(run: str) -> dict:
+def _run_artifacts(run: str, caches: bool = True) -> dict:
+    """The run's artifact paths, with ``ckpt`` the stage-2 checkpoint to load: the run folder's
+    own ``checkpoints/final.pt`` if there (the folder was moved since it ran), else the one the
+    run recorded. Stops with one line when the run is not a learned one, or when the checkpoint
+    (and, with ``caches``, the label cache and dataset) is missing: none of them are committed."""
     p = os.path.join(run, "run.json")
     if not os.path.exists(p):
         raise SystemExit(f"drif.figures: {p} not found; run the variant first (python -m drif.run +ablation=drif)")
     import json
     with open(p) as f:
         summary = json.load(f)
-    art = summary["provenance"].get("artifacts")
-    if not art:
-        raise SystemExit(f"drif.figures: {run} is not a learned variant (no checkpoints)")
-    here = os.path.join(run, "checkpoints")
-    if os.path.exists(os.path.join(here, "final.pt")):     # the run folder was moved since it ran
-        art = dict(art, stage2=here)
-    remake = f"python -m drif.run +ablation={summary.get('name', '<name>')} seed={summary.get('seed', 0)} force=true"
-    ckpt = os.path.join(art["stage2"], "final.pt")
-    for what, path in (("checkpoint", ckpt if os.path.exists(ckpt) else os.path.join(here, "final.pt")),
-                       ("label cache", art["labels"]),
-                       ("dataset", art["dataset"])):
+    prov = summary["provenance"]
+    art = dict(prov.get("artifacts") or {})
+    if "ckpt" not in art and "stage2" not in art:
+        raise SystemExit(f"drif.figures: {run} is not a learned variant (it has no checkpoint)")
+    recorded = art.get("ckpt") or os.path.join(art["stage2"], "final.pt")
+    here = os.path.join(run, "checkpoints", "final.pt")
+    art["ckpt"] = here if os.path.exists(here) else recorded
+    remake = (prov.get("command") or f"python -m drif.run +ablation={summary.get('name', '<name>')} "
+              f"seed={summary.get('seed', 0)}") + " force=true"
+    need = [("checkpoint", art["ckpt"] if os.path.exists(art["ckpt"]) else here)]
+    if caches:
+        if "labels" not in art or "dataset" not in art:
+            raise SystemExit(f"drif.figures: {run} evaluated an existing checkpoint and records no label cache; "
+                             "draw the risk fields from the run that trained it")
+        need += [("label cache", art["labels"]), ("dataset", art["dataset"])]
+    for what, path in need:
         if not os.path.exists(path):     # checkpoints and caches are not committed
-            raise SystemExit(f"drif.figures: the {what} of {run} is not here ({path}); remake the run first: {remake}")
+            where = "" if os.path.isabs(path) else f" (relative to {os.getcwd()}: run from the project root)"
+            raise SystemExit(f"drif.figures: the {what} of {run} is not here ({path}{where}); "
+                             f"remake the run first: {remake}")
     return art
 
 
@@ -121,7 +132,7 @@ def draw_risk_fields(run: str, out: str, per_type: int = 1, types=None) -> str:
     from drif.collect import read_manifest
     from drif.dataset import CachedFrames
     art = _run_artifacts(run)
-    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"))
+    agent = DRiFAgent(art["ckpt"])
     frames = CachedFrames(art["labels"])
     man = read_manifest(art["dataset"])
     from drif.collect import load_shard
@@ -179,8 +190,8 @@ def draw_animation(run: str, scenario: str, out: str, max_frames: int = 60, ever
     from drif.control import Controller
     from drif.sim.env import DrifEnv
     from drif.sim.routes import make_suite
-    art = _run_artifacts(run)
-    agent = DRiFAgent(os.path.join(art["stage2"], "final.pt"), outputs=("plan", "risk"))
+    art = _run_artifacts(run, caches=False)
+    agent = DRiFAgent(art["ckpt"], outputs=("plan", "risk"))
     route = make_suite(2024, 220, scenarios=[scenario])[0]
     env = DrifEnv(config={"route": route, "sensor": agent.sensor})
     agent.reset(route)

@@ -22,6 +22,15 @@ from omegaconf import OmegaConf
 
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
         11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093, 20: 2.086}
+
+
+def t975(df: int) -> float:
+    """Student's t 97.5 % quantile: the table to 20 degrees of freedom, then the Cornish-Fisher
+    expansion about the normal quantile (2.086 at 20, 2.042 at 30, within 0.001 of the exact)."""
+    if df in T975:
+        return T975[df]
+    z = 1.959964
+    return z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2)
 LABELS = {"DS": "DS", "SR": "SR", "Eff": "Eff.", "CRoute": "CRoute", "Coll_per_km": "Coll./km", "Merge": "Merge",
           "Overtake": "Overtake", "EmgBrake": "EmgBrake", "GiveWay": "GiveWay", "TSign": "TSign", "MA_mean": "MA-Mean"}
 LOWER_IS_BETTER = {"CRoute", "Coll_per_km"}
@@ -67,7 +76,7 @@ def mean_ci(values: list) -> tuple[float, float | None]:
         return float("nan"), None
     if len(v) == 1:
         return float(v[0]), None
-    t = T975.get(len(v) - 1, 1.96)
+    t = t975(len(v) - 1)
     return float(v.mean()), float(t * v.std(ddof=1) / math.sqrt(len(v)))
 
 
@@ -101,9 +110,10 @@ def route_differences(runs, better: str, worse: str, metric: str) -> tuple[list,
 
 def seeds_to_resolve(sd: float, gap: float, most: int = 21) -> int | None:
     """The fewest seeds whose t interval of the per-seed mean difference, at the standard
-    deviation ``sd`` measured, is narrower than ``|gap|``; None if more than ``most - 1``."""
+    deviation ``sd`` measured, is narrower than ``|gap|``; None if more than ``most - 1`` (or
+    never: a gap of 0, an unknown ``sd``)."""
     for n in range(2, most):
-        if T975[n - 1] * sd / math.sqrt(n) < abs(gap):
+        if t975(n - 1) * sd / math.sqrt(n) < abs(gap):
             return n
     return None
 
@@ -119,7 +129,7 @@ def paired(runs, better: str, worse: str, metric: str):
     d = np.array(diffs)
     ci = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else float("inf")
     if len(per_seed) >= 2:          # seeds vary more than routes do: the interval must cover them
-        ci = max(ci, T975.get(len(per_seed) - 1, 1.96) * float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed)))
+        ci = max(ci, t975(len(per_seed) - 1) * float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed)))
     return float(d.mean()), float(ci), len(d), len(per_seed)
 
 
@@ -378,7 +388,8 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
         else:
             sd = float(np.std(per_seed, ddof=1))
             n = seeds_to_resolve(sd, gap)
-            sd_txt, need = f"{sd:.2f}", ("more than 20" if n is None else str(n))
+            sd_txt = f"{sd:.2f}"
+            need = str(n) if n is not None else ("never (a gap of 0)" if gap == 0 else "more than 20")
         md.write(f"| {a} - {b} | {gap:+.2f} | {res[0]:+.2f} ± {res[1]:.2f} | {inside} | {len(per_seed)} | {sd_txt} | {need} |\n")
     return md.getvalue()
 

@@ -239,6 +239,19 @@ def _atomic_text(path: str, text: str) -> None:
     os.replace(tmp, path)
 
 
+def job_command() -> str:
+    """The command that makes this one run: in a Hydra job its own overrides (a sweep's job
+    gets its single values, not the sweep's comma lists), else the process's arguments."""
+    import shlex
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        if HydraConfig.initialized():
+            return " ".join(["python -m drif.run"] + [shlex.quote(o) for o in HydraConfig.get().overrides.task])
+    except Exception:  # noqa: BLE001 - provenance must not stop a finished run
+        pass
+    return " ".join(["python -m drif.run"] + sys.argv[1:])
+
+
 def checkpoint_digests(train_info: dict) -> dict:
     """sha256 (first 16 hex digits) of the stage-1 and stage-2 checkpoints a run used, so that two
     runs of one config can tell whether they trained the same weights (a cache key hashes the
@@ -323,7 +336,7 @@ def run(cfg: DictConfig) -> dict:
     summary = {"name": cfg.name, "seed": cfg.seed, "metrics": metrics,
                "provenance": {"git_sha": sha, "config_hash": config_hash(cfg), "cpu": cpu_level(),
                               "bench_seed": cfg.bench.seed, "n_routes": len(routes),
-                              "command": " ".join(["python -m drif.run"] + sys.argv[1:]),
+                              "command": job_command(),
                               "wall_time_s": dict(wall, eval=round(t_eval, 1)),
                               "reused_stages": None if train_info is None else train_info.get("reused_stages", []),
                               "artifacts": dict({"eval": edir}, **({} if train_info is None else
