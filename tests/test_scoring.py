@@ -368,6 +368,16 @@ def test_comfort_hard_braking_segment():
     assert scoring.route_comfort(make_trace(speed)) == pytest.approx(50.0)
 
 
+def test_comfort_segments_name_the_broken_bound():
+    speed = [15.0] * 20 + [15.0 - 0.6 * (k + 1) for k in range(20)] + [3.0] * 5
+    segs = scoring.route_comfort_segments(make_trace(speed))
+    assert len(segs) == 2 and len(scoring.COMFORT_CHECKS) == 6
+    assert all(segs[0])                                                  # the smooth segment
+    broken = {scoring.COMFORT_CHECKS[k] for k, ok in enumerate(segs[1]) if not ok}
+    assert "lon accel" in broken and "yaw rate" not in broken           # -6 m/s^2, no turn
+    assert scoring.route_comfort_segments(make_trace([10.0] * 2)) is None
+
+
 def test_comfort_yaw_rate_units():
     # constant turn at 0.1 rad/s (5.73 deg/s): fails Bench2Drive's 0.95 bound fed in deg/s,
     # passes it in rad/s

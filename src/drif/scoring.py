@@ -586,9 +586,19 @@ def _phase_unwrap(values: np.ndarray) -> np.ndarray:
     return values - 2.0 * np.pi * adjust
 
 
+#: the six bounds of a segment, in the order ``segment_checks`` returns them
+COMFORT_CHECKS = ("lon accel", "lat accel", "jerk magnitude", "lon jerk", "yaw accel", "yaw rate")
+
+
 def _segment_comfortable(acc: np.ndarray, yaw_rate: np.ndarray, fwd: np.ndarray,
                          right: np.ndarray, delta: float) -> bool:
     """compute_comfort_metric on one segment."""
+    return all(segment_checks(acc, yaw_rate, fwd, right, delta))
+
+
+def segment_checks(acc: np.ndarray, yaw_rate: np.ndarray, fwd: np.ndarray,
+                   right: np.ndarray, delta: float) -> tuple[bool, ...]:
+    """Whether one segment keeps each bound of ``COMFORT_CHECKS`` (all: comfortable)."""
     window = min(COMFORT_WINDOW, len(acc))
     order = COMFORT_POLY_ORDER
     if not order < window:
@@ -615,7 +625,7 @@ def _segment_comfortable(acc: np.ndarray, yaw_rate: np.ndarray, fwd: np.ndarray,
         (yaw_acc, -b["max_abs_yaw_accel"], b["max_abs_yaw_accel"]),
         (yaw, -b["max_abs_yaw_rate"], b["max_abs_yaw_rate"]),
     )
-    return all(bool(np.all((sig > lo) & (sig < hi))) for sig, lo, hi in checks)
+    return tuple(bool(np.all((sig > lo) & (sig < hi))) for sig, lo, hi in checks)
 
 
 def _backward_diff(values: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -647,6 +657,14 @@ def route_comfort(trace: Mapping[str, Any] | None, yaw_rate_unit: str = "deg") -
     The jerk derivative uses the trace's median tick as spacing (0.1 s for the 10 Hz trace,
     the value Bench2Drive hard-codes).
     """
+    segments = route_comfort_segments(trace, yaw_rate_unit)
+    if segments is None:
+        return None
+    return 100.0 * sum(all(s) for s in segments) / len(segments)
+
+
+def route_comfort_segments(trace: Mapping[str, Any] | None, yaw_rate_unit: str = "deg") -> list | None:
+    """``segment_checks`` of each segment ``route_comfort`` scores (None where it gives None)."""
     if yaw_rate_unit not in ("deg", "rad"):
         raise ValueError("yaw_rate_unit must be 'deg' or 'rad'")
     if not trace:
@@ -674,12 +692,9 @@ def route_comfort(trace: Mapping[str, Any] | None, yaw_rate_unit: str = "deg") -
         yaw_rate = np.degrees(yaw_rate)
 
     if n <= COMFORT_SEGMENT:
-        return 100.0 if _segment_comfortable(acc, yaw_rate, fwd, right, delta) else 0.0
-    results = []
-    for start in range(0, n - COMFORT_SEGMENT + 1, COMFORT_SEGMENT):
-        sl = slice(start, start + COMFORT_SEGMENT)
-        results.append(_segment_comfortable(acc[sl], yaw_rate[sl], fwd[sl], right[sl], delta))
-    return 100.0 * sum(results) / len(results)
+        return [segment_checks(acc, yaw_rate, fwd, right, delta)]
+    return [segment_checks(acc[sl], yaw_rate[sl], fwd[sl], right[sl], delta)
+            for sl in (slice(s, s + COMFORT_SEGMENT) for s in range(0, n - COMFORT_SEGMENT + 1, COMFORT_SEGMENT))]
 
 
 # --------------------------------------------------------------------------------------------
