@@ -25,6 +25,7 @@ choices (thread count, oneDNN's blocking) still vary with the CPU, so learned ch
 their metrics are bit-reproducible on the same CPU type only.
 """
 import os
+import sys
 
 __version__ = "0.1.0"
 
@@ -40,7 +41,7 @@ NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR
 if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", KERNEL_PINS["NPY_DISABLE_CPU_FEATURES"])
 #: True when torch was loaded before drif set MKL_CBWR, so MKL may not have seen the pin
-MKL_PIN_LATE = globals().get("MKL_PIN_LATE", False) or ("torch" in __import__("sys").modules
+MKL_PIN_LATE = globals().get("MKL_PIN_LATE", False) or ("torch" in sys.modules
                                                         and "MKL_CBWR" not in os.environ)   # kept across reloads
 for _name, _value in TORCH_PINS.items():
     os.environ.setdefault(_name, _value)

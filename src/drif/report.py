@@ -123,7 +123,11 @@ def paired(runs, better: str, worse: str, metric: str):
     pooled over the seeds both have. None if either is missing."""
     if better not in runs or worse not in runs:
         return None
-    diffs, per_seed = route_differences(runs, better, worse, metric)
+    return paired_stats(*route_differences(runs, better, worse, metric))
+
+
+def paired_stats(diffs: list, per_seed: list):
+    """``paired``'s result from ``route_differences``'s: mean, CI, pairs, seeds (None if no pairs)."""
     if not diffs:
         return None
     d = np.array(diffs)
@@ -377,11 +381,11 @@ def seed_spread(runs, paper_rows: dict, claims=CLAIMS) -> str:
              "| pair | paper | ours | paper's gap inside ours? | seeds | sd of per-seed differences | seeds to resolve the paper's gap |\n"
              "|---|---|---|---|---|---|---|\n")
     for a, b, gap in rows:
-        res = paired(runs, a, b, "DS")
+        diffs, per_seed = route_differences(runs, a, b, "DS") if a in runs and b in runs else ([], [])
+        res = paired_stats(diffs, per_seed)
         if res is None:
             md.write(f"| {a} - {b} | {gap:+.2f} | -- | -- | 0 | -- | -- |\n")
             continue
-        per_seed = route_differences(runs, a, b, "DS")[1]
         inside = "yes" if abs(res[0] - gap) <= res[1] else "no"
         if len(per_seed) < 2:
             sd_txt, need = "--", "-- (one seed)"

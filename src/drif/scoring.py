@@ -590,15 +590,10 @@ def _phase_unwrap(values: np.ndarray) -> np.ndarray:
 COMFORT_CHECKS = ("lon accel", "lat accel", "jerk magnitude", "lon jerk", "yaw accel", "yaw rate")
 
 
-def _segment_comfortable(acc: np.ndarray, yaw_rate: np.ndarray, fwd: np.ndarray,
-                         right: np.ndarray, delta: float) -> bool:
-    """compute_comfort_metric on one segment."""
-    return all(segment_checks(acc, yaw_rate, fwd, right, delta))
-
-
 def segment_checks(acc: np.ndarray, yaw_rate: np.ndarray, fwd: np.ndarray,
                    right: np.ndarray, delta: float) -> tuple[bool, ...]:
-    """Whether one segment keeps each bound of ``COMFORT_CHECKS`` (all: comfortable)."""
+    """compute_comfort_metric on one segment: whether it keeps each bound of ``COMFORT_CHECKS``
+    (all: comfortable)."""
     window = min(COMFORT_WINDOW, len(acc))
     order = COMFORT_POLY_ORDER
     if not order < window:
