@@ -93,3 +93,42 @@ def test_generator_outputs_and_sampling_mix():
     again = risk_labels(ego, agents, np.array([[5.0, 2.0]] * 2), lanes, cfg=CFG, rng=np.random.default_rng(0))
     assert np.array_equal(again["labels"], out["labels"])
     assert np.allclose(out["scalar"], out["phi"] @ np.array([1.0, 0.5, 0.25]))
+
+
+def _signatures_direct(ego, agents, sizes, pts, cfg):
+    """The module docstring's scores as written: every product over points x agents x times,
+    then the max (the arithmetic ``signatures`` did before it took the max over agents first)."""
+    from drif.risk import _kernel, _speeds
+    t = np.asarray(cfg.times, float)
+    px, py = pts[:, 0].astype(np.float32), pts[:, 1].astype(np.float32)
+    E = _kernel(px[:, None], py[:, None], ego, np.broadcast_to(np.asarray(cfg.ego_size, float), ego.shape[:-1] + (2,)),
+                _speeds(ego, t), cfg)                                               # M, T
+    sz = np.broadcast_to(sizes[:, None, :], agents.shape[:-1] + (2,))
+    K = _kernel(px[:, None, None], py[:, None, None], agents, sz, _speeds(agents, t), cfg)   # M, N, T
+    s1 = (E[:, None, :] * K).max(axis=(1, 2))
+    w = np.exp(-np.abs(t[:, None] - t[None, :]) / cfg.tau_c)
+    ew = (E[:, :, None] * w[None]).max(axis=1)
+    s2 = (K * ew[:, None, :]).max(axis=(1, 2))
+    s3 = (K * np.exp(-t / cfg.tau_o)).max(axis=(1, 2))
+    return np.stack([s1, s2, s3], axis=1)
+
+
+def test_signatures_equal_the_direct_products_bit_for_bit():
+    """signatures takes the max over agents before the products (a product with a factor >= 0 is
+    monotone) and lays the fields out points last: neither may change a bit of any score, or
+    label caches built before would differ from the ones built now."""
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 9, 24):
+        for rep in range(6):
+            v, hd = rng.uniform(0, 25, n), rng.uniform(-np.pi, np.pi, n)
+            x0, y0 = rng.uniform(-20, 70, n), rng.uniform(-25, 25, n)
+            A = np.stack([x0[:, None] + (v * np.cos(hd))[:, None] * T, y0[:, None] + (v * np.sin(hd))[:, None] * T,
+                          np.repeat(hd[:, None], len(T), 1)], -1)
+            if rep == 0:
+                A[:, :, :2] = A[:, :1, :2]                         # standing agents
+            ego = ego_straight(rng.uniform(0, 15)) if rep != 1 else np.zeros((len(T), 3))
+            sizes = np.stack([rng.uniform(3, 12, n), rng.uniform(1.5, 3, n)], 1)
+            pts = np.stack([rng.uniform(-16, 64, 300), rng.uniform(-24, 24, 300)], 1)
+            got = signatures(ego, A, sizes, pts, CFG)
+            want = _signatures_direct(ego, A, sizes, pts, CFG)
+            assert got.dtype == want.dtype and np.array_equal(got, want), (n, rep)

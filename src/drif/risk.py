@@ -67,21 +67,24 @@ class RiskConfig:
 CLASS_NAMES = ("none", "R3", "R2", "R1")
 
 
-def _kernel(pts, poses, sizes, speeds, cfg: RiskConfig):
-    """Field strength of boxes at ``poses`` (..., 3) with sizes (..., 2) at points (M, 2) -> (M, ...).
-    Computed in float32 with in-place operations (it is the generator's hot loop)."""
+def _kernel(px, py, poses, sizes, speeds, cfg: RiskConfig):
+    """Field strength of boxes at ``poses`` (..., 3) with sizes (..., 2) and speeds (...) at the
+    points ``px``, ``py``: float32 arrays shaped to broadcast against ``poses[..., 0]`` (the
+    caller places the points' axis). Computed in float32 with in-place operations (it is the
+    generator's hot loop)."""
     f = np.float32
     poses, sizes, speeds = poses.astype(f), sizes.astype(f), np.asarray(speeds, f)
-    shape = (-1,) + (1,) * (poses.ndim - 1)
-    dx = pts[:, 0].astype(f).reshape(shape) - poses[..., 0]
-    dy = pts[:, 1].astype(f).reshape(shape) - poses[..., 1]
+    dx = px - poses[..., 0]
+    dy = py - poses[..., 1]
     c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
     lon = dx * c
-    lon += dy * s
-    lat = dy * c
-    lat -= dx * s
+    lat = dy * s
+    lon += lat                                   # lon = dx c + dy s
+    lat = np.multiply(dy, c, out=dy)
+    lat -= np.multiply(dx, s, out=dx)            # lat = dy c - dx s
     half_l = sizes[..., 0] / 2 + f(cfg.margin)
-    inv_lon = np.where(lon > 0, 1.0 / (half_l + f(cfg.k_v) * speeds), 1.0 / half_l).astype(f)
+    # float32 already (a Python float over float32 arrays): no copy
+    inv_lon = np.where(lon > 0, 1.0 / (half_l + f(cfg.k_v) * speeds), 1.0 / half_l).astype(f, copy=False)
     inv_lat = 1.0 / (sizes[..., 1] / 2 + f(cfg.margin))
     lon *= inv_lon
     lat *= inv_lat
@@ -99,22 +102,28 @@ def _speeds(traj: np.ndarray, times: np.ndarray) -> np.ndarray:
 
 
 def signatures(ego_future, agent_futures, agent_sizes, points, cfg: RiskConfig) -> np.ndarray:
-    """phi = [s1, s2, s3] for each point (M, 3)."""
+    """phi = [s1, s2, s3] for each point (M, 3). The fields are laid out points last, (T, M) for
+    the ego and (N, T, M) for the agents, so numpy's inner loops run over the M points and the
+    maxima over agents and times run over outer axes."""
     t = np.asarray(cfg.times, float)
     pts = np.asarray(points, float).reshape(-1, 2)
+    px, py = pts[:, 0].astype(np.float32), pts[:, 1].astype(np.float32)
     ego = np.asarray(ego_future, float)
-    E = _kernel(pts, ego, np.broadcast_to(np.asarray(cfg.ego_size, float), ego.shape[:-1] + (2,)),
-                _speeds(ego, t), cfg)                                     # M, T
+    E = _kernel(px, py, ego[:, None], np.broadcast_to(np.asarray(cfg.ego_size, float), (len(ego), 1, 2)),
+                _speeds(ego, t)[:, None], cfg)                            # T, M
     A = np.asarray(agent_futures, float)
     if A.size == 0:
         return np.zeros((len(pts), 3))
-    sizes = np.broadcast_to(np.asarray(agent_sizes, float)[:, None, :], A.shape[:-1] + (2,))
-    K = _kernel(pts, A, sizes, _speeds(A, t), cfg)                        # M, N, T
-    s1 = (E[:, None, :] * K).max(axis=(1, 2))
+    sizes = np.broadcast_to(np.asarray(agent_sizes, float)[:, None, None, :], A.shape[:-1] + (1, 2))
+    K = _kernel(px, py, A[:, :, None], sizes, _speeds(A, t)[..., None], cfg).max(axis=0)   # T, M: max_j K_j(x, t)
+    # Each score is a max over agents j of K_j times a factor >= 0 that does not depend on j, and
+    # a rounded product is monotone in K_j for such a factor, so the max over j is taken first:
+    # the same values (bit for bit) as the products over (M, N, T), on N times fewer elements.
+    s1 = (E * K).max(axis=0)
     w = np.exp(-np.abs(t[:, None] - t[None, :]) / cfg.tau_c)              # T, T'
-    ew = (E[:, :, None] * w[None]).max(axis=1)                             # M, T': max_t E(x,t) w(t,t')
-    s2 = (K * ew[:, None, :]).max(axis=(1, 2))
-    s3 = (K * np.exp(-t / cfg.tau_o)).max(axis=(1, 2))
+    ew = (E[:, None, :] * w[:, :, None]).max(axis=0)                       # T', M: max_t E(x,t) w(t,t')
+    s2 = (K * ew).max(axis=0)
+    s3 = (K * np.exp(-t / cfg.tau_o)[:, None]).max(axis=0)
     return np.stack([s1, s2, s3], axis=1)
 
 
