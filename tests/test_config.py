@@ -262,6 +262,27 @@ def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_p
         check_kernel_pins(mkl_late=True)
 
 
+@pytest.mark.skipif(not __import__("drif").MALLOC, reason="not glibc: drif leaves the allocator as it is")
+def test_importing_drif_keeps_freed_arrays_in_the_heap_unless_the_environment_sets_malloc():
+    """drif.MALLOC: a 1 MiB array allocated and freed 200 times is paged in once, not 200 times;
+    the environment's glibc variables win, and a run records what was set."""
+    probe = ("import drif, resource, numpy as np; f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt\n"
+             "for _ in range(200): np.ones(1 << 18, np.float32)\n"
+             "print(sorted(drif.MALLOC), resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    runs = {}
+    for name, extra in (("drif", {}), ("glibc", {"MALLOC_MMAP_THRESHOLD_": "131072", "MALLOC_TRIM_THRESHOLD_": "131072"})):
+        out = subprocess.run([sys.executable, "-c", probe], env={**env, **extra}, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr[-500:]
+        keys, faults = out.stdout.rsplit(" ", 1)
+        runs[name] = (keys, int(faults))
+    assert runs["drif"][0] == "['M_MMAP_THRESHOLD', 'M_TRIM_THRESHOLD']" and runs["glibc"][0] == "[]"
+    assert runs["drif"][1] < 2000 < 200 * 200 < runs["glibc"][1], runs           # 256 pages per array
+    from drif.run import cpu_level
+    lvl = cpu_level()
+    assert lvl["malloc"] == dict(__import__("drif").MALLOC) and "MALLOC_MMAP_THRESHOLD_" in lvl["env"]
+
+
 def test_an_overridden_pin_is_deliberate_and_runs(monkeypatch):
     from drif.run import check_kernel_pins, cpu_level
     monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "")      # remaking a run an AVX-512 machine made before the pin

@@ -23,7 +23,18 @@ It must be set before torch loads MKL; ``drif.run.check_kernel_pins`` refuses a 
 process that imported torch before drif without a value in the environment. Torch's other
 choices (thread count, oneDNN's blocking) still vary with the CPU, so learned checkpoints and
 their metrics are bit-reproducible on the same CPU type only.
+
+Importing drif also raises glibc's mmap threshold to 32 MiB and its trim threshold to 1 GiB
+(``drif.MALLOC``): by default glibc serves every array above 128 KiB with a fresh mmap and
+returns it on free, so each such temporary is paged in again (the kernel's zeroed pages,
+one fault per 4 KiB). The simulator's, the risk labels' and torch's per-step temporaries are
+of that size, and ``bench/bench_malloc.py`` measures what this costs. Allocation changes no
+arithmetic (torch aligns its buffers to 64 bytes either way); README's Speed section has the
+checks. A value in the environment
+(``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``) is left as it is; off glibc nothing
+is done.
 """
+import ctypes
 import os
 import sys
 
@@ -46,3 +57,23 @@ MKL_PIN_LATE = globals().get("MKL_PIN_LATE", False) or ("torch" in sys.modules
 for _name, _value in TORCH_PINS.items():
     os.environ.setdefault(_name, _value)
 del _name, _value
+
+#: glibc mallopt parameter -> (its number, the value drif sets, the environment variable that
+#: overrides it). 32 MiB is the largest mmap threshold glibc accepts on 64-bit machines.
+MALLOC_TUNING = {"M_TRIM_THRESHOLD": (-1, 1 << 30, "MALLOC_TRIM_THRESHOLD_"),
+                 "M_MMAP_THRESHOLD": (-3, 32 << 20, "MALLOC_MMAP_THRESHOLD_")}
+
+
+def _tune_malloc() -> dict:
+    """Apply ``MALLOC_TUNING`` where the environment has no value; return what was set."""
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):          # not glibc (no mallopt): nothing to tune
+        return {}
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    return {name: value for name, (param, value, env) in MALLOC_TUNING.items()
+            if env not in os.environ and mallopt(param, value) == 1}
+
+
+#: what importing drif set (recorded in a run's provenance, ``cpu.malloc``)
+MALLOC = _tune_malloc()

@@ -206,10 +206,11 @@ def cpu_level() -> dict:
     except OSError:
         pass
     import torch
-    from drif import NUMERICS_ENV
+    from drif import MALLOC, MALLOC_TUNING, NUMERICS_ENV
     return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": numpy_simd(),
             "torch_cpu": torch.backends.cpu.get_cpu_capability(),
-            "env": {k: os.environ.get(k) for k in NUMERICS_ENV}}
+            "env": {k: os.environ.get(k) for k in NUMERICS_ENV + tuple(v[2] for v in MALLOC_TUNING.values())},
+            "malloc": dict(MALLOC)}
 
 
 def check_kernel_pins(simd: list[str] | None = None, mkl_late: bool | None = None) -> None:
