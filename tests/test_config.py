@@ -262,22 +262,31 @@ def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_p
         check_kernel_pins(mkl_late=True)
 
 
-@pytest.mark.skipif(not __import__("drif").MALLOC, reason="not glibc: drif leaves the allocator as it is")
+@pytest.mark.skipif(not __import__("drif").MALLOC, reason="drif set no malloc parameter here (not glibc on "
+                    "Linux, or the environment sets them)")
 def test_importing_drif_keeps_freed_arrays_in_the_heap_unless_the_environment_sets_malloc():
-    """drif.MALLOC: a 1 MiB array allocated and freed 200 times is paged in once, not 200 times;
-    the environment's glibc variables win, and a run records what was set."""
-    probe = ("import drif, resource, numpy as np; f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt\n"
-             "for _ in range(200): np.ones(1 << 18, np.float32)\n"
-             "print(sorted(drif.MALLOC), resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)")
-    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
-    runs = {}
-    for name, extra in (("drif", {}), ("glibc", {"MALLOC_MMAP_THRESHOLD_": "131072", "MALLOC_TRIM_THRESHOLD_": "131072"})):
-        out = subprocess.run([sys.executable, "-c", probe], env={**env, **extra}, capture_output=True, text=True)
+    """drif.MALLOC: four 1 MiB arrays allocated and freed together 200 times are paged in about
+    once with drif's setting, but about every time with glibc's own (it raises its mmap threshold
+    as blocks are freed, then trims the heap's top); an environment variable wins, per parameter;
+    a run records what was set."""
+    loop = ("import resource, numpy as np; f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt\n"
+            "for _ in range(200):\n    a = [np.ones(1 << 18, np.float32) for _ in range(4)]; del a\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_") and k != "GLIBC_TUNABLES"}
+
+    def run(imports: str, **extra) -> tuple[str, int]:
+        code = imports + "\nkeys = sorted(getattr(sys.modules.get('drif'), 'MALLOC', {}))\n" + loop.replace(
+            "print(", "print(keys, ")
+        out = subprocess.run([sys.executable, "-c", "import sys\n" + code], env={**env, **extra}, capture_output=True,
+                             text=True)
         assert out.returncode == 0, out.stderr[-500:]
         keys, faults = out.stdout.rsplit(" ", 1)
-        runs[name] = (keys, int(faults))
-    assert runs["drif"][0] == "['M_MMAP_THRESHOLD', 'M_TRIM_THRESHOLD']" and runs["glibc"][0] == "[]"
-    assert runs["drif"][1] < 2000 < 200 * 200 < runs["glibc"][1], runs           # 256 pages per array
+        return keys, int(faults)
+    tuned, glibc, one = run("import drif"), run("import numpy"), run("import drif", MALLOC_TRIM_THRESHOLD_="131072")
+    assert tuned[0] == "['M_MMAP_THRESHOLD', 'M_TRIM_THRESHOLD']" and glibc[0] == "[]"
+    assert one[0] == "['M_MMAP_THRESHOLD']"                              # the variable keeps its parameter
+    assert tuned[1] < 5000 < 200 * 4 * 256 // 4 < glibc[1], (tuned, glibc)    # 256 pages per array
+    assert one[1] > 200 * 4 * 256 // 4, one                             # trimming back: faults again
     from drif.run import cpu_level
     lvl = cpu_level()
     assert lvl["malloc"] == dict(__import__("drif").MALLOC) and "MALLOC_MMAP_THRESHOLD_" in lvl["env"]

@@ -25,14 +25,17 @@ choices (thread count, oneDNN's blocking) still vary with the CPU, so learned ch
 their metrics are bit-reproducible on the same CPU type only.
 
 Importing drif also raises glibc's mmap threshold to 32 MiB and its trim threshold to 1 GiB
-(``drif.MALLOC``): by default glibc serves every array above 128 KiB with a fresh mmap and
-returns it on free, so each such temporary is paged in again (the kernel's zeroed pages,
-one fault per 4 KiB). The simulator's, the risk labels' and torch's per-step temporaries are
-of that size, and ``bench/bench_malloc.py`` measures what this costs. Allocation changes no
-arithmetic (torch aligns its buffers to 64 bytes either way); README's Speed section has the
-checks. A value in the environment
-(``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``) is left as it is; off glibc nothing
-is done.
+(``drif.MALLOC``). glibc serves an array above its mmap threshold (128 KiB at start, raised as
+mapped blocks are freed) with a fresh mmap, and gives the top of its heap back to the kernel
+above its trim threshold (twice the mmap threshold), so a temporary of that size is paged in
+afresh, one fault per 4 KiB: a stage-2 epoch took 22 million faults and 74 s of system time.
+The temporaries of a training step and of the risk labels are of that size;
+``bench/bench_malloc.py`` measures what it costs. Allocation changes no arithmetic (torch
+aligns its buffers to 64 bytes either way); README's Speed section has the checks. A value in
+the environment (``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``, or the matching
+``glibc.malloc`` entry of ``GLIBC_TUNABLES``) is left as it is. Off Linux, or where ``mallopt``
+refuses, nothing is done; an allocator put in with ``LD_PRELOAD`` may accept the call and ignore
+it, so the record then says more than happened.
 """
 import ctypes
 import os
@@ -58,21 +61,25 @@ for _name, _value in TORCH_PINS.items():
     os.environ.setdefault(_name, _value)
 del _name, _value
 
-#: glibc mallopt parameter -> (its number, the value drif sets, the environment variable that
-#: overrides it). 32 MiB is the largest mmap threshold glibc accepts on 64-bit machines.
-MALLOC_TUNING = {"M_TRIM_THRESHOLD": (-1, 1 << 30, "MALLOC_TRIM_THRESHOLD_"),
-                 "M_MMAP_THRESHOLD": (-3, 32 << 20, "MALLOC_MMAP_THRESHOLD_")}
+#: glibc mallopt parameter -> (its number, the value drif sets, the environment variable and the
+#: GLIBC_TUNABLES name that override it). 32 MiB is the largest mmap threshold glibc accepts on
+#: 64-bit machines.
+MALLOC_TUNING = {"M_TRIM_THRESHOLD": (-1, 1 << 30, "MALLOC_TRIM_THRESHOLD_", "glibc.malloc.trim_threshold"),
+                 "M_MMAP_THRESHOLD": (-3, 32 << 20, "MALLOC_MMAP_THRESHOLD_", "glibc.malloc.mmap_threshold")}
 
 
 def _tune_malloc() -> dict:
     """Apply ``MALLOC_TUNING`` where the environment has no value; return what was set."""
+    if not sys.platform.startswith("linux"):
+        return {}
     try:
         mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):          # not glibc (no mallopt): nothing to tune
+    except (OSError, AttributeError, TypeError):   # no mallopt: nothing to tune
         return {}
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    return {name: value for name, (param, value, env) in MALLOC_TUNING.items()
-            if env not in os.environ and mallopt(param, value) == 1}
+    tunables = os.environ.get("GLIBC_TUNABLES", "")
+    return {name: value for name, (param, value, env, tunable) in MALLOC_TUNING.items()
+            if env not in os.environ and tunable not in tunables and mallopt(param, value) == 1}
 
 
 #: what importing drif set (recorded in a run's provenance, ``cpu.malloc``)
