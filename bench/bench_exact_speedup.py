@@ -24,6 +24,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 def drive(ckpt: str | None, ids: list[int], out: str) -> None:
     """(In a child process) drive routes ``ids`` of the bench-seed suite; write logs and time."""
     import time
+    import drif  # noqa: F401  (before torch: MKL's pin and the allocator setting)
     import torch
     torch.set_num_threads(1)
     from drif import scoring

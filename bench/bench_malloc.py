@@ -12,38 +12,35 @@ speed-up (drif's over glibc's, for rates and times alike), and the children's mi
 system time and peak resident memory (medians; of the whole child, its start-up included). The
 two settings alternate, in turn first. glibc's initial values also switch off its own raising of
 the mmap threshold, so the speed-ups here bound the one against glibc's default from above;
-README's Speed section has that comparison (against the code before drif's setting). Allocation changes no
-arithmetic: the training step's checkpoints and the route logs are the same either way
-(README, Speed, has the checks), so this bench times only.
+README's Speed section has that comparison (against the code before drif's setting).
+Allocation changes no arithmetic: the training step's checkpoints and the route logs are the
+same either way (README, Speed, has the checks), so this bench times only.
 """
 import argparse
+import json
 import os
 import re
 import statistics
 import subprocess
 import sys
-import time
+import tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 GLIBC_INITIAL = {"MALLOC_MMAP_THRESHOLD_": "131072", "MALLOC_TRIM_THRESHOLD_": "131072"}
 
 
 def drive(n_routes: int) -> None:
-    """(In a child) the expert on ``n_routes`` routes of the default suite, one core."""
-    sys.path.insert(0, os.path.join(ROOT, "src"))
+    """(In a child) the expert on ``n_routes`` routes of the default suite, one core:
+    bench_exact_speedup's driver, whose wall time it prints."""
+    sys.path[:0] = [os.path.join(ROOT, "src"), os.path.join(ROOT, "bench")]
     import drif  # noqa: F401  (first: the pins and the allocator setting)
-    import torch
-    torch.set_num_threads(1)
-    from drif.agents.expert import Expert
-    from drif.evaluate import run_route
-    from drif.sim.routes import make_suite
-    suite = make_suite(2024, 220)
-    ids = list(range(0, 220, 220 // max(1, n_routes)))[:max(1, n_routes)]
-    run_route(suite[ids[0]], Expert)                       # warm-up
-    t = time.perf_counter()
-    for k in ids:
-        run_route(suite[k], Expert)
-    print(f"drive: {time.perf_counter() - t:.2f} s")
+    from bench_exact_speedup import drive as drive_routes
+    ids = list(range(0, 220, 220 // n_routes))[:n_routes]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "drive.json")
+        drive_routes(None, ids, out)
+        with open(out) as f:
+            print(f"drive: {json.load(f)['wall']:.2f} s")
 
 
 def child(cmd: list[str], env: dict) -> tuple[str, int, float, float]:

@@ -84,3 +84,5 @@ def _tune_malloc() -> dict:
 
 #: what importing drif set (recorded in a run's provenance, ``cpu.malloc``)
 MALLOC = _tune_malloc()
+#: the allocator variables a run records beside ``NUMERICS_ENV`` (``provenance.cpu.env``)
+ALLOCATOR_ENV = tuple(v[2] for v in MALLOC_TUNING.values()) + ("GLIBC_TUNABLES",)

@@ -195,10 +195,10 @@ def numpy_simd() -> list[str] | None:
 
 def cpu_level() -> dict:
     """The CPU, numpy's SIMD targets and torch's CPU capability this process runs with, and the
-    numerics and allocator variables in its environment (``drif.NUMERICS_ENV``, ``MALLOC_*_``,
-    ``GLIBC_TUNABLES``) and the allocator setting importing drif made (``malloc``). A route suite built on an
-    AVX2-only CPU differed from the earlier (AVX-512) machines' in 11 of 220 routes before
-    numpy was pinned (drif/__init__)."""
+    numerics and allocator variables in its environment (``drif.NUMERICS_ENV``,
+    ``drif.ALLOCATOR_ENV``) and the allocator setting importing drif made (``malloc``). A route
+    suite built on an AVX2-only CPU differed from the earlier (AVX-512) machines' in 11 of 220
+    routes before numpy was pinned (drif/__init__)."""
     import platform
     model = None
     try:
@@ -207,11 +207,10 @@ def cpu_level() -> dict:
     except OSError:
         pass
     import torch
-    from drif import MALLOC, MALLOC_TUNING, NUMERICS_ENV
+    from drif import ALLOCATOR_ENV, MALLOC, NUMERICS_ENV
     return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": numpy_simd(),
             "torch_cpu": torch.backends.cpu.get_cpu_capability(),
-            "env": {k: os.environ.get(k) for k in NUMERICS_ENV + tuple(v[2] for v in MALLOC_TUNING.values())
-                    + ("GLIBC_TUNABLES",)},
+            "env": {k: os.environ.get(k) for k in NUMERICS_ENV + ALLOCATOR_ENV},
             "malloc": dict(MALLOC)}
 
 
