@@ -1,0 +1,97 @@
+"""Run the default sweep from an empty cache, one run per process, in the order Hydra's
+``python -m drif.run -m '+ablation=glob(*)' seed=0,1,2`` runs it, and time every process.
+
+    python results/sweep_from_nothing/drive.py --stop-at 15:25        # UTC; starts no run after it
+
+Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/sweep_from_nothing
+paths.results=results/sweep_from_nothing progress=false``: the sweep's own cache, so nothing
+built before is reused, and its own results folder, so ``results/runs/`` is untouched (the
+config hash leaves paths out, so a run here hashes as the committed run of the same variant).
+A finished run is skipped, as the runner skips it, so the same command resumes the sweep in a
+later session. One process per run, not one Hydra multirun, so the sweep can stop between
+runs (``--stop-at``, or the file ``STOP`` in this folder) without losing a half-made run's
+build times. Each process's wall time, start to exit, is appended to ``jobs.csv``; each run's
+log goes to ``logs/``. ``python results/sweep_from_nothing/status.py`` sums them.
+
+Set ``PYTHONPATH`` to a clean checkout's ``src`` to run a fixed commit while editing this one.
+"""
+import argparse
+import csv
+import datetime as dt
+import glob
+import os
+import platform
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
+RESULTS = os.path.relpath(HERE, ROOT)
+CACHE = os.path.join("cache", "sweep_from_nothing")
+SEEDS = (0, 1, 2)
+
+
+def cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def jobs() -> list[tuple[str, int]]:
+    """Hydra's order: the ablation glob (its options sorted) outer, the seeds inner."""
+    names = sorted(os.path.splitext(os.path.basename(p))[0] for p in glob.glob(os.path.join(ROOT, "conf", "ablation", "*.yaml")))
+    return [(n, s) for n in names for s in SEEDS]
+
+
+def finished(name: str, seed: int) -> bool:
+    return os.path.exists(os.path.join(HERE, "runs", name, f"seed_{seed}", "run.json"))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--stop-at", help="HH:MM UTC today: start no run after it")
+    a = ap.parse_args()
+    deadline = None
+    if a.stop_at:
+        h, m = (int(x) for x in a.stop_at.split(":"))
+        now = dt.datetime.now(dt.timezone.utc)
+        deadline = now.replace(hour=h, minute=m, second=0, microsecond=0).timestamp()
+    os.makedirs(os.path.join(HERE, "logs"), exist_ok=True)
+    table = os.path.join(HERE, "jobs.csv")
+    fields = ["name", "seed", "start_utc", "end_utc", "process_s", "rc", "cpu", "pythonpath"]
+    for name, seed in jobs():
+        if finished(name, seed):
+            print(f"{name} seed {seed}: finished, skipped", flush=True)
+            continue
+        if os.path.exists(os.path.join(HERE, "STOP")) or (deadline is not None and time.time() > deadline):
+            print(f"stopping before {name} seed {seed} (STOP file or --stop-at)", flush=True)
+            return
+        cmd = [sys.executable, "-m", "drif.run", f"+ablation={name}", f"seed={seed}", f"paths.cache={CACHE}",
+               f"paths.results={RESULTS}", "progress=false"]
+        start = time.time()
+        print(f"{dt.datetime.now(dt.timezone.utc):%H:%M:%S} {name} seed {seed}: {' '.join(cmd[1:])}", flush=True)
+        with open(os.path.join(HERE, "logs", f"{name}_seed{seed}.log"), "a") as log:
+            rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT).returncode
+        end = time.time()
+        row = {"name": name, "seed": seed, "start_utc": dt.datetime.fromtimestamp(start, dt.timezone.utc).isoformat(timespec="seconds"),
+               "end_utc": dt.datetime.fromtimestamp(end, dt.timezone.utc).isoformat(timespec="seconds"),
+               "process_s": round(end - start, 1), "rc": rc, "cpu": cpu_name(), "pythonpath": os.environ.get("PYTHONPATH", "")}
+        new = not os.path.exists(table)
+        with open(table, "a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            if new:
+                w.writeheader()
+            w.writerow(row)
+        print(f"  {row['process_s']} s, rc {rc}", flush=True)
+        if rc != 0:
+            print(f"  {name} seed {seed} failed; see {RESULTS}/logs/{name}_seed{seed}.log", flush=True)
+
+
+if __name__ == "__main__":
+    main()
