@@ -77,7 +77,8 @@ def main():
         start = time.time()
         print(f"{dt.datetime.now(dt.timezone.utc):%H:%M:%S} {name} seed {seed}: {' '.join(cmd[1:])}", flush=True)
         with open(os.path.join(HERE, "logs", f"{name}_seed{seed}.log"), "a") as log:
-            rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT).returncode
+            rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
+                                env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode   # the log as it happens
         end = time.time()
         row = {"name": name, "seed": seed, "start_utc": dt.datetime.fromtimestamp(start, dt.timezone.utc).isoformat(timespec="seconds"),
                "end_utc": dt.datetime.fromtimestamp(end, dt.timezone.utc).isoformat(timespec="seconds"),

@@ -1,0 +1,109 @@
+"""Writes this folder's status into its README from its run folders and ``jobs.csv`` (no simulation).
+
+    python results/sweep_from_nothing/status.py
+
+Two tables:
+- each run's wall time per stage (from its run.json) and its process's wall time, start to exit
+  (``jobs.csv``, written by ``drive.py``): the sum of the process times is the sweep's measured
+  wall time so far, imports and suite building included;
+- each run against the committed run of the same variant and seed in ``../runs/``: the config
+  hash, the checkpoint bytes (where both recorded them), the 220 route records (without their
+  wall times) and DS. The committed runs were made at several commits on two CPU types (their
+  ``provenance``), so where a record differs this says which commit and CPU made the committed one;
+- while runs are missing, ``drif.report.sweep_projection`` over the runs here.
+"""
+import csv
+import json
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from drif.report import RULE_ROWS, load_runs, sweep_projection, wall_times, write_block  # noqa: E402
+
+COMMITTED = os.path.join(HERE, "..")
+N_RUNS = 39            # 13 variants x 3 seeds, as the sweep command runs them
+
+
+def _records(run_dir: str):
+    path = os.path.join(run_dir, "route_records.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        recs = json.load(f)["_checkpoint"]["records"]
+    for r in recs:
+        r.get("meta", {}).pop("duration_system", None)
+    return recs
+
+
+def _run_json(run_dir: str):
+    path = os.path.join(run_dir, "run.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def jobs() -> list[dict]:
+    path = os.path.join(HERE, "jobs.csv")
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def process_table(rows: list[dict]) -> str:
+    out = ["**Process wall time per run** (`jobs.csv`: start to exit of `python -m drif.run`, one run per process)", "",
+           "| run | seed | start (UTC) | process s | rc | CPU |", "|---|---|---|---|---|---|"]
+    total = 0.0
+    for r in rows:
+        total += float(r["process_s"])
+        out.append(f"| `{r['name']}` | {r['seed']} | {r['start_utc'][:19]} | {float(r['process_s']):.0f} | {r['rc']} | {r['cpu']} |")
+    done = sum(1 for r in rows if r["rc"] == "0")
+    out += ["", f"{len(rows)} processes ({done} exited 0), {total:.0f} s = {total / 3600:.2f} h in all."]
+    return "\n".join(out)
+
+
+def compare_table(names: dict) -> str:
+    out = ["**Against the committed run** (`../runs/<name>/seed_<s>`)", "",
+           "| run | seed | committed at | committed on | config hash | checkpoints | route records | DS here | DS committed |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    same = 0
+    for name in sorted(names):
+        for seed in sorted(names[name]):
+            here = os.path.join(HERE, "runs", name, f"seed_{seed}")
+            there = os.path.join(COMMITTED, "runs", name, f"seed_{seed}")
+            a, b = _run_json(here), _run_json(there)
+            if b is None:
+                out.append(f"| `{name}` | {seed} | -- | -- | -- | -- | -- | {a['metrics']['DS']:.2f} | -- |")
+                continue
+            pa, pb = a["provenance"], b["provenance"]
+            ca, cb = pa.get("checkpoint_sha256"), pb.get("checkpoint_sha256")
+            ck = "--" if name in RULE_ROWS else ("equal" if ca == cb else "differ") if (ca and cb) else "not recorded there"
+            rec = "identical" if _records(here) == _records(there) else "differ"
+            same += rec == "identical"
+            out.append(f"| `{name}` | {seed} | {(pb.get('git_sha') or '?')[:7]} | {pb['cpu'].get('model', '?')} | "
+                       f"{'equal' if pa['config_hash'] == pb['config_hash'] else 'differ'} | {ck} | {rec} | "
+                       f"{a['metrics']['DS']:.2f} | {b['metrics']['DS']:.2f} |")
+    n = sum(len(v) for v in names.values())
+    out += ["", f"{same} of {n} runs here have route records identical to the committed run's."]
+    return "\n".join(out)
+
+
+def main():
+    runs = load_runs(HERE)
+    have = sum(len(v) for v in runs.values())
+    text = "\n\n".join([f"{have} of {N_RUNS} runs finished.", wall_times(runs, order=tuple(sorted(runs))),
+                        process_table(jobs()), compare_table(runs)]
+                       + ([] if have == N_RUNS else
+                          ["While the sweep is unfinished, the report's projection from the medians of the runs "
+                           "here (only a projection: it stands in for the runs not made yet):",
+                           sweep_projection(runs, set(runs))]))
+    write_block(os.path.join(HERE, "README.md"), "status", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
