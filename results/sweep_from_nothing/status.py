@@ -13,7 +13,6 @@ Two tables:
 - while runs are missing, ``drif.report.sweep_projection`` over the runs here.
 """
 import csv
-import json
 import os
 import sys
 
@@ -27,23 +26,10 @@ COMMITTED = os.path.join(HERE, "..")
 N_RUNS = 39            # 13 variants x 3 seeds, as the sweep command runs them
 
 
-def _records(run_dir: str):
-    path = os.path.join(run_dir, "route_records.json")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        recs = json.load(f)["_checkpoint"]["records"]
-    for r in recs:
-        r.get("meta", {}).pop("duration_system", None)
-    return recs
-
-
-def _run_json(run_dir: str):
-    path = os.path.join(run_dir, "run.json")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        return json.load(f)
+def _driving(records: list) -> list:
+    """Route records without their wall time (``meta.duration_system``), the one field that
+    changes between two runs that drove the same."""
+    return [dict(r, meta={k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}) for r in records]
 
 
 def jobs() -> list[dict]:
@@ -66,28 +52,26 @@ def process_table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-def compare_table(names: dict) -> str:
+def compare_table(runs: dict, committed: dict) -> str:
     out = ["**Against the committed run** (`../runs/<name>/seed_<s>`)", "",
            "| run | seed | committed at | committed on | config hash | checkpoints | route records | DS here | DS committed |",
            "|---|---|---|---|---|---|---|---|---|"]
     same = 0
-    for name in sorted(names):
-        for seed in sorted(names[name]):
-            here = os.path.join(HERE, "runs", name, f"seed_{seed}")
-            there = os.path.join(COMMITTED, "runs", name, f"seed_{seed}")
-            a, b = _run_json(here), _run_json(there)
+    for name in sorted(runs):
+        for seed in sorted(runs[name]):
+            a, b = runs[name][seed], committed.get(name, {}).get(seed)
             if b is None:
                 out.append(f"| `{name}` | {seed} | -- | -- | -- | -- | -- | {a['metrics']['DS']:.2f} | -- |")
                 continue
             pa, pb = a["provenance"], b["provenance"]
             ca, cb = pa.get("checkpoint_sha256"), pb.get("checkpoint_sha256")
             ck = "--" if name in RULE_ROWS else ("equal" if ca == cb else "differ") if (ca and cb) else "not recorded there"
-            rec = "identical" if _records(here) == _records(there) else "differ"
+            rec = "identical" if _driving(a["records"]) == _driving(b["records"]) else "differ"
             same += rec == "identical"
             out.append(f"| `{name}` | {seed} | {(pb.get('git_sha') or '?')[:7]} | {pb['cpu'].get('model', '?')} | "
                        f"{'equal' if pa['config_hash'] == pb['config_hash'] else 'differ'} | {ck} | {rec} | "
                        f"{a['metrics']['DS']:.2f} | {b['metrics']['DS']:.2f} |")
-    n = sum(len(v) for v in names.values())
+    n = sum(len(v) for v in runs.values())
     out += ["", f"{same} of {n} runs here have route records identical to the committed run's."]
     return "\n".join(out)
 
@@ -96,7 +80,7 @@ def main():
     runs = load_runs(HERE)
     have = sum(len(v) for v in runs.values())
     text = "\n\n".join([f"{have} of {N_RUNS} runs finished.", wall_times(runs, order=tuple(sorted(runs))),
-                        process_table(jobs()), compare_table(runs)]
+                        process_table(jobs()), compare_table(runs, load_runs(COMMITTED))]
                        + ([] if have == N_RUNS else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
