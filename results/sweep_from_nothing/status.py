@@ -2,7 +2,7 @@
 
     python results/sweep_from_nothing/status.py
 
-Two tables:
+Three tables:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
   (``jobs.csv``, written by ``drive.py``): the sum of the process times is the sweep's measured
   wall time so far, imports and suite building included;
@@ -21,9 +21,9 @@ sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from drif.report import RULE_ROWS, load_runs, sweep_projection, wall_times, write_block  # noqa: E402
+from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..")
-N_RUNS = 39            # 13 variants x 3 seeds, as the sweep command runs them
 
 
 def _driving(records: list) -> list:
@@ -32,7 +32,7 @@ def _driving(records: list) -> list:
     return [dict(r, meta={k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}) for r in records]
 
 
-def jobs() -> list[dict]:
+def job_rows() -> list[dict]:
     path = os.path.join(HERE, "jobs.csv")
     if not os.path.exists(path):
         return []
@@ -78,10 +78,10 @@ def compare_table(runs: dict, committed: dict) -> str:
 
 def main():
     runs = load_runs(HERE)
-    have = sum(len(v) for v in runs.values())
-    text = "\n\n".join([f"{have} of {N_RUNS} runs finished.", wall_times(runs, order=tuple(sorted(runs))),
-                        process_table(jobs()), compare_table(runs, load_runs(COMMITTED))]
-                       + ([] if have == N_RUNS else
+    have, n_runs = sum(len(v) for v in runs.values()), len(sweep_runs())
+    text = "\n\n".join([f"{have} of {n_runs} runs finished.", wall_times(runs, order=tuple(sorted(runs))),
+                        process_table(job_rows()), compare_table(runs, load_runs(COMMITTED))]
+                       + ([] if have == n_runs else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
                            sweep_projection(runs, set(runs))]))
