@@ -24,6 +24,7 @@ from drif.report import RULE_ROWS, load_runs, sweep_projection, wall_times, writ
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..")
+BUDGET_H = 6.0                         # the bound for the default sweep on 2 cores
 
 
 def _driving(records: list) -> list:
@@ -79,8 +80,14 @@ def compare_table(runs: dict, committed: dict) -> str:
 def main():
     runs = load_runs(HERE)
     have, n_runs = sum(len(v) for v in runs.values()), len(sweep_runs())
-    text = "\n\n".join([f"{have} of {n_runs} runs finished.", wall_times(runs, order=tuple(sorted(runs))),
-                        process_table(job_rows()), compare_table(runs, load_runs(COMMITTED))]
+    rows = job_rows()
+    head = f"{have} of {n_runs} runs finished."
+    if have == n_runs:
+        total = sum(float(r["process_s"]) for r in rows)
+        head += (f" The sweep from nothing took {total:.0f} s = **{total / 3600:.2f} h** of processes "
+                 f"against the {BUDGET_H:g} h budget ({'within' if total <= BUDGET_H * 3600 else 'over'} it).")
+    text = "\n\n".join([head, wall_times(runs, order=tuple(sorted(runs))),
+                        process_table(rows), compare_table(runs, load_runs(COMMITTED))]
                        + ([] if have == n_runs else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
