@@ -322,6 +322,25 @@ def test_scalar_lookups_and_clip_equal_the_array_versions():
     assert np.isnan(clip(float("nan"), 0.0, 1.0))
 
 
+def test_idm_accel_each_equals_the_array_version():
+    """The traffic and the expert's rollout use the per-element IDM; it must give idm_accel's
+    values bit for bit (and the same first minimum), leaders at infinity, tiny gaps and a
+    standing or reversing ego included."""
+    from drif.sim.traffic import idm_accel, idm_accel_each
+    rng = np.random.default_rng(0)
+    for trial in range(3000):
+        n = int(rng.integers(1, 7))
+        v = float(rng.choice([rng.uniform(-1.0, 30.0), 0.0, -0.0]))
+        v0 = float(rng.choice([rng.uniform(0.0, 35.0), 0.05, 0.1]))
+        gaps = [np.inf] + list(rng.uniform(-5.0, 120.0, n - 1)) + [0.1, 0.05]
+        vl = [0.0] + list(np.maximum(rng.uniform(-3.0, 30.0, n - 1), 0.0)) + [0.0, 3.0]
+        kw = dict(a_max=float(rng.uniform(1, 3)), b=float(rng.uniform(2, 4)), T=float(rng.uniform(0.8, 2)))
+        a = idm_accel(v, v0, np.array(gaps), np.array(vl), **kw)
+        b = idm_accel_each(v, v0, gaps, vl, **kw)
+        assert np.array_equal(a, np.array(b)), trial
+        assert int(np.argmin(a)) == min(range(len(b)), key=b.__getitem__), trial
+
+
 def test_road_step_with_pre_checks_equals_highway_env_road_step(monkeypatch):
     """DrifRoad skips the pairs highway-env's spherical pre-check rejects; a route driven with
     highway-env's own Road.step must give the same log, collisions included."""

@@ -18,7 +18,7 @@ import numpy as np
 
 from drif.agents.base import Agent
 from drif.sim.geometry import curvature_speed
-from drif.sim.traffic import idm_accel
+from drif.sim.traffic import clip, idm_accel, idm_accel_each
 
 H, DT_R = 4.0, 0.2
 T_R = np.arange(1, int(H / DT_R) + 1) * DT_R      # rollout times
@@ -246,8 +246,7 @@ class Expert(Agent):
                     ahead = stops > sv - 1.0
                     gaps += list(stops[ahead] - sv + cfg.s0)
                     vls += [0.0] * int(ahead.sum())
-                a_all = idm_accel(cur, val, np.array(gaps), np.array(vls), cfg.a_max, cfg.b, cfg.T, cfg.s0)
-                acc = float(np.clip(np.min(a_all), -8.0, cfg.a_max))
+                acc = clip(min(idm_accel_each(cur, val, gaps, vls, cfg.a_max, cfg.b, cfg.T, cfg.s0)), -8.0, cfg.a_max)
             nv = max(0.0, cur + acc * DT_R)
             sv += 0.5 * (cur + nv) * DT_R
             cur = nv
