@@ -322,11 +322,20 @@ def test_scalar_lookups_and_clip_equal_the_array_versions():
     assert np.isnan(clip(float("nan"), 0.0, 1.0))
 
 
-def test_idm_accel_each_equals_the_array_version():
-    """The traffic and the expert's rollout use the per-element IDM; it must give idm_accel's
+def _reference_idm(v, v0, gap, v_lead, a_max=2.0, b=3.0, T=1.3, s0=2.5, delta=4.0):
+    """The IDM as numpy array arithmetic, the form drif used before ``idm_accel`` went per element."""
+    v0 = np.maximum(v0, 0.1)
+    free = a_max * (1.0 - (np.maximum(v, 0.0) / v0) ** delta)
+    s_star = s0 + np.maximum(0.0, v * T + v * (v - v_lead) / (2.0 * np.sqrt(a_max * b)))
+    inter = a_max * (s_star / np.maximum(gap, 0.1)) ** 2
+    return free - np.where(np.isfinite(gap), inter, 0.0)
+
+
+def test_idm_accel_equals_the_numpy_formula():
+    """The traffic and the expert use the per-element IDM; it must give the numpy formula's
     values bit for bit (and the same first minimum), leaders at infinity, tiny gaps and a
     standing or reversing ego included."""
-    from drif.sim.traffic import idm_accel, idm_accel_each
+    from drif.sim.traffic import idm_accel
     rng = np.random.default_rng(0)
     for trial in range(3000):
         n = int(rng.integers(1, 7))
@@ -335,8 +344,8 @@ def test_idm_accel_each_equals_the_array_version():
         gaps = [np.inf] + list(rng.uniform(-5.0, 120.0, n - 1)) + [0.1, 0.05]
         vl = [0.0] + list(np.maximum(rng.uniform(-3.0, 30.0, n - 1), 0.0)) + [0.0, 3.0]
         kw = dict(a_max=float(rng.uniform(1, 3)), b=float(rng.uniform(2, 4)), T=float(rng.uniform(0.8, 2)))
-        a = idm_accel(v, v0, np.array(gaps), np.array(vl), **kw)
-        b = idm_accel_each(v, v0, gaps, vl, **kw)
+        a = _reference_idm(v, v0, np.array(gaps), np.array(vl), **kw)
+        b = idm_accel(v, v0, gaps, vl, **kw)
         assert np.array_equal(a, np.array(b)), trial
         assert int(np.argmin(a)) == min(range(len(b)), key=b.__getitem__), trial
 

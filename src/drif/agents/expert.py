@@ -18,7 +18,7 @@ import numpy as np
 
 from drif.agents.base import Agent
 from drif.sim.geometry import curvature_speed
-from drif.sim.traffic import clip, idm_accel, idm_accel_each
+from drif.sim.traffic import clip, idm_accel
 
 H, DT_R = 4.0, 0.2
 T_R = np.arange(1, int(H / DT_R) + 1) * DT_R      # rollout times
@@ -246,7 +246,7 @@ class Expert(Agent):
                     ahead = stops > sv - 1.0
                     gaps += list(stops[ahead] - sv + cfg.s0)
                     vls += [0.0] * int(ahead.sum())
-                acc = clip(min(idm_accel_each(cur, val, gaps, vls, cfg.a_max, cfg.b, cfg.T, cfg.s0)), -8.0, cfg.a_max)
+                acc = clip(min(idm_accel(cur, val, gaps, vls, cfg.a_max, cfg.b, cfg.T, cfg.s0)), -8.0, cfg.a_max)
             nv = max(0.0, cur + acc * DT_R)
             sv += 0.5 * (cur + nv) * DT_R
             cur = nv
@@ -304,8 +304,7 @@ class Expert(Agent):
             if sa[0] <= s_e:
                 if gap_back < 2.0:
                     return False
-                acc = idm_accel(a.speed, max(a.v0 or 1.0, 1.0), np.array([gap_back]), np.array([ego.speed]))
-                if acc[0] < cfg.min_follower_decel:
+                if idm_accel(a.speed, max(a.v0 or 1.0, 1.0), [gap_back], [ego.speed])[0] < cfg.min_follower_decel:
                     return False
             else:
                 gap_f = sa[0] - s_e - (a.LENGTH + ego.LENGTH) / 2

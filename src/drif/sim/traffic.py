@@ -29,27 +29,18 @@ def clip(x: float, lo: float, hi: float) -> float:
     return float(hi) if x > hi else x
 
 
-def idm_accel(v, v0, gap, v_lead, a_max=2.0, b=3.0, T=1.3, s0=2.5, delta=4.0):
-    """Intelligent Driver Model acceleration (Treiber et al. 2000). ``gap`` may be inf."""
-    v0 = np.maximum(v0, 0.1)
-    free = a_max * (1.0 - (np.maximum(v, 0.0) / v0) ** delta)
-    s_star = s0 + np.maximum(0.0, v * T + v * (v - v_lead) / (2.0 * np.sqrt(a_max * b)))
-    inter = a_max * (s_star / np.maximum(gap, 0.1)) ** 2
-    return free - np.where(np.isfinite(gap), inter, 0.0)
-
-
-def idm_accel_each(v, v0, gaps, v_leads, a_max=2.0, b=3.0, T=1.3, s0=2.5, delta=4.0) -> list:
-    """:func:`idm_accel` for a short list of gaps, one Python float operation per array element:
-    the same IEEE operations in the same order, so the same values (``x * x`` is numpy's ``x ** 2``),
-    without numpy's per-call overhead on arrays of a few elements (``tests/test_sim.py`` compares
-    the two)."""
+def idm_accel(v, v0, gaps, v_leads, a_max=2.0, b=3.0, T=1.3, s0=2.5, delta=4.0) -> list:
+    """Intelligent Driver Model acceleration (Treiber et al. 2000) for each of a few leaders
+    (``gaps`` may hold inf: no leader). Python floats, one operation per element: the lists are a
+    handful long, where numpy's per-call overhead would be most of the cost. It gives the values
+    of the numpy formula bit for bit (``tests/test_sim.py`` compares the two)."""
     v0 = 0.1 if v0 < 0.1 else v0                  # np.maximum's, NaN kept
     free = a_max * (1.0 - ((0.0 if v < 0.0 else v) / v0) ** delta)
     root = 2.0 * math.sqrt(a_max * b)
     out = []
     for gap, vl in zip(gaps, v_leads):
         if not math.isfinite(gap):                 # no leader there: no interaction term
-            out.append(free - 0.0)
+            out.append(free)
             continue
         x = v * T + v * (v - vl) / root
         q = (s0 + (0.0 if x <= 0.0 else x)) / (gap if gap > 0.1 else 0.1)   # np.maximum's, NaN kept
@@ -214,7 +205,7 @@ class TrafficManager:
                 if y is not None:
                     gaps.append(y), vleads.append(0.0), uids.append(None)
             f = a.flags
-            acc = idm_accel_each(v, v0, gaps, vleads, f["a_max"], f["b"], f["T"])
+            acc = idm_accel(v, v0, gaps, vleads, f["a_max"], f["b"], f["T"])
             k = min(range(len(acc)), key=acc.__getitem__)       # the first minimum, as np.argmin
             a.leader_uid, a.leader_gap = uids[k], np.float64(gaps[k])
             a.action = {"acceleration": clip(acc[k], -9.0, f["a_max"]), "steering": self._steer(a)}
