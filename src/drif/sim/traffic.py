@@ -125,15 +125,24 @@ class TrafficManager:
         return self.layout.cycle.state(sl.group, t)
 
     def decide(self, t: float, ego, ego_path_name: str | None, ego_s: float | None) -> None:
-        actors = [a for a in self.actors if not a.flags["parked"]]
-        everyone = list(self.actors) + ([ego] if ego is not None else [])
-        if not actors:
+        if all(a.flags["parked"] for a in self.actors):
             return
+        everyone = list(self.actors) + ([ego] if ego is not None else [])
         pos = np.array([v.position for v in everyone])
         spd = np.array([v.speed for v in everyone])
         hdg = np.array([v.heading for v in everyone])
         lens = np.array([v.LENGTH for v in everyone])
-        for a in actors:
+        # once per tick, not per actor (elementwise, so the same values as per actor): who is
+        # within LOOK_AHEAD of whom, and the centre and both ends of each vehicle (a car crossing
+        # at an angle blocks a corridor with its nose before its centre is in it)
+        dp = pos[None, :, :] - pos[:, None, :]              # dp[i, j] = pos[j] - pos[i]
+        close = np.sqrt(np.add.reduce(dp * dp, axis=2)) < LOOK_AHEAD
+        np.fill_diagonal(close, False)                      # not oneself
+        half = np.stack([np.cos(hdg), np.sin(hdg)], 1) * (lens[:, None] / 2 - 0.5)
+        nose, tail = pos + half, pos - half
+        for i, a in enumerate(self.actors):                 # everyone[i] is a
+            if a.flags["parked"]:
+                continue
             if a.forced_accel is not None:
                 a.action = {"acceleration": a.forced_accel, "steering": self._steer(a)}
                 continue
@@ -141,22 +150,18 @@ class TrafficManager:
             v0 = min(a.v0, a.curve_speed(max(15.0, 2.5 * v)))
             gaps, vleads, uids = [np.inf], [0.0], [None]
             # --- leaders: anything in my corridor ahead
-            dp = pos - a.position                  # np.linalg.norm(dp, axis=1), without its wrapper
-            near = np.flatnonzero(np.sqrt(np.add.reduce(dp * dp, axis=1)) < LOOK_AHEAD)
-            near = [j for j in near if everyone[j] is not a]
-            if near:
-                # centre and both ends of each vehicle: a car crossing at an angle blocks the
-                # corridor with its nose before its centre is in it
-                f = np.stack([np.cos(hdg[near]), np.sin(hdg[near])], 1) * (lens[near, None] / 2 - 0.5)
-                pts = np.concatenate([pos[near], pos[near] + f, pos[near] - f])
+            near = np.flatnonzero(close[i])
+            if len(near):
+                pts = np.concatenate([pos[near], nose[near], tail[near]])
                 s_all, lat_all = a.path.project_window(pts, a.s - 10, a.s + LOOK_AHEAD)
+                s_all, lat_all = s_all.tolist(), lat_all.tolist()   # Python floats: the same values
                 m = len(near)
-                for k, j in enumerate(near):
+                for k, j in enumerate(near.tolist()):
                     o = everyone[j]
                     w_c = (a.WIDTH + o.WIDTH) / 2 + 0.3
                     w_e = a.WIDTH / 2 + 1.0
                     cand = [s_all[k]] if abs(lat_all[k]) < w_c else []
-                    cand += [s_all[k + i * m] for i in (1, 2) if abs(lat_all[k + i * m]) < w_e]
+                    cand += [s_all[k + e * m] for e in (1, 2) if abs(lat_all[k + e * m]) < w_e]
                     cand = [c for c in cand if c - a.s > 0]
                     if not cand:
                         continue
