@@ -54,6 +54,27 @@ def test_layouts_build(name):
         assert any(lay.conflicts("E2", b) for b in lay.paths if b[0] != "E")
 
 
+
+def test_conflict_windows_skip_only_segments_too_far_apart():
+    """``_compute_conflicts`` skips a pair of segments whose bounding boxes are more than the
+    radius apart; with the boxes made infinite (no pair skipped) every window is the same, at the
+    layouts' radius and at wider ones (where lanes side by side come within it)."""
+    found = far = 0
+    for name in sorted(L.BUILDERS):
+        lay, ref = L.build(name), L.build(name)
+        for sg in ref.segments.values():
+            sg.path.__dict__["bbox"] = (-np.inf, -np.inf, np.inf, np.inf)
+        for a in lay.paths:
+            for b in lay.paths:
+                for r in (3.4, 5.0, 8.0):          # the layouts' radius, and wider ones
+                    win = ref._compute_conflicts(a, b, radius=r)
+                    assert lay._compute_conflicts(a, b, radius=r) == win, (name, a, b, r)
+                    found += len(win)
+        boxes = [sg.path.bbox for sg in lay.segments.values()]
+        far += sum(max(p[0] - q[2], q[0] - p[2], p[1] - q[3], q[1] - p[3]) > 3.5 for p in boxes for q in boxes)
+    assert found > 20 and far > 100                 # windows to compare, and pairs the boxes skip
+
+
 #: sha256 of the default suite as ``drif.run`` writes it (``suite.json``): what the committed
 #: next-recipe runs drove, built alike on an AVX2-only AMD EPYC and, with drif's numpy pin, on an
 #: AVX-512 Intel Xeon (without the pin that Xeon builds the earlier runs' suite, 06b74b8b...)
@@ -189,6 +210,28 @@ def _strip(log):
     log = dict(log)
     log.pop("duration_system")
     return log
+
+
+def test_the_expert_drives_the_committed_records():
+    """The simulator and the expert, as they are now, give the committed expert row's route
+    records (results/runs/expert/seed_0, made on an AMD EPYC at f6a1bb3; the datasets' shard
+    digests show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
+    changes a single bit of a drive fails here. Routes whose traffic yields at conflict zones,
+    queues at a junction box and follows leaders."""
+    import json
+    import os
+    from drif import scoring
+    path = os.path.join(os.path.dirname(__file__), "..", "results", "runs", "expert", "seed_0", "route_records.json")
+    with open(path) as f:
+        committed = {r["index"]: r for r in json.load(f)["_checkpoint"]["records"]}
+    for scenario in ("RoundaboutYield", "SignalizedJunction", "MinorRoadEntry", "CutIn"):
+        route = route_of(scenario)
+        rec = json.loads(scoring._dumps(scoring._json_safe(scoring.score_route(run_route(route, Expert)))))
+        want = committed[route["index"]]
+        assert rec["scenario_name"] == want["scenario_name"] == scenario
+        for r in (rec, want):
+            r["meta"].pop("duration_system")
+        assert rec == want, scenario
 
 
 def test_same_seed_same_records_whatever_the_worker_count():

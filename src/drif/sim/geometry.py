@@ -6,6 +6,8 @@ Conventions follow highway-env: x to the right, y down (screen axes); heading is
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 
@@ -39,6 +41,12 @@ class Path:
         self._dx, self._dy = np.ascontiguousarray(self._dir[:, 0]), np.ascontiguousarray(self._dir[:, 1])
 
     # ----------------------------------------------------------------- queries
+    @functools.cached_property
+    def bbox(self) -> tuple[float, float, float, float]:
+        """``(x0, y0, x1, y1)``: the bounding box of the samples."""
+        lo, hi = self.xy.min(axis=0), self.xy.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
     def at(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Position(s) and heading(s) at arc length ``s`` (extrapolated linearly past the ends)."""
         s = np.asarray(s, dtype=float)

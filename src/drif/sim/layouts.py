@@ -140,6 +140,9 @@ class Layout:
                     continue
                 sb = self.segments[nb]
                 pa, pb = sa.path, sb.path
+                (ax0, ay0, ax1, ay1), (bx0, by0, bx1, by1) = pa.bbox, pb.bbox
+                if max(ax0 - bx1, bx0 - ax1, ay0 - by1, by0 - ay1) > radius + 1e-6:
+                    continue           # boxes this far apart: every pair of samples is, so d.min() > radius
                 d = np.linalg.norm(pa.xy[:, None] - pb.xy[None], axis=-1)
                 if d.min() > radius:
                     continue

@@ -114,6 +114,7 @@ class TrafficManager:
         self.layout, self.dt = layout, dt
         self.actors: list[Actor] = []
         self.stops_by_path: dict[str, list] = {}
+        self._zones: dict[str, dict] = {}            # path -> {other path: conflict windows}, filled as met
         for sl in layout.stop_lines:
             for p, s in sl.at.items():
                 self.stops_by_path.setdefault(p, []).append((s, sl))
@@ -296,7 +297,11 @@ class TrafficManager:
     def _yield_gap(self, a, everyone, ego, ego_path_name, ego_s, margin: float = 1.5) -> float | None:
         """Distance to the stop point before the first conflict zone where ``a`` must yield."""
         best = None
+        paths = self.layout.paths
+        if a.path_name not in paths:
+            return None
         a_front, a_back = a.s + a.LENGTH / 2, a.s - a.LENGTH / 2
+        zones_with = self._zones.setdefault(a.path_name, {})   # o's path -> layout.conflicts(a's, o's)
         for o in everyone:
             if o is a or (o is ego and getattr(a, "flags", {}).get("ignore_ego")):
                 continue
@@ -306,9 +311,12 @@ class TrafficManager:
                 o_name, o_s, o_uid = ego_path_name, ego_s, -1
             else:
                 o_name, o_s, o_uid = o.path_name, o.s, o.uid
-            if o_name not in self.layout.paths or a.path_name not in self.layout.paths:
-                continue
-            for a_in, a_out, b_in, b_out, pa, pb in self.layout.conflicts(a.path_name, o_name):
+            zones = zones_with.get(o_name)
+            if zones is None:
+                if o_name not in paths:
+                    continue
+                zones = zones_with[o_name] = self.layout.conflicts(a.path_name, o_name)
+            for a_in, a_out, b_in, b_out, pa, pb in zones:
                 if a_back > a_in - 0.5 or a_front > a_out:   # committed or passed
                     continue
                 d_a = a_in - a_front
