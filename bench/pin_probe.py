@@ -6,9 +6,9 @@ only in one environment variable; prints a hash of the weights and the output pe
 
 The first row runs twice: its two hashes show the noise floor (equal on this project's
 machines). A hash equal to the first row's: the setting leaves this machine's training as it is
-(drif pins MKL_CBWR=AVX2 itself unless the environment has a value; see drif/__init__; the
-third row lifts it). Compare the first row's hash across machines of one CPU type; the first
-line names this one. Asserts nothing.
+(drif sets MKL_CBWR=AVX2 and ONEDNN_MAX_CPU_ISA=AVX2 itself unless the environment has a value;
+see drif/__init__; the third row lifts the first, the last row the second). Compare the first
+row's hash across machines; the first line names this one. Asserts nothing.
 """
 import argparse
 import hashlib
@@ -20,7 +20,8 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 SETTINGS = {"as drif runs (its pin MKL_CBWR=AVX2)": {}, "as drif runs, again": {},
             "MKL_CBWR= (pin lifted: MKL's own choice)": {"MKL_CBWR": ""},
             "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
-            "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"}, "ONEDNN_MAX_CPU_ISA=AVX2": {"ONEDNN_MAX_CPU_ISA": "AVX2"}}
+            "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"},
+            "ONEDNN_MAX_CPU_ISA=ALL (cap lifted)": {"ONEDNN_MAX_CPU_ISA": "ALL"}}
 
 
 def child() -> None:

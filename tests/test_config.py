@@ -244,13 +244,22 @@ def test_a_run_refuses_avx512_kernels_and_says_how_to_pin_them():
         check_kernel_pins(["X86_V2", "X86_V3", "X86_V4"])
 
 
-def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_pin_is_refused():
-    env = {k: v for k, v in os.environ.items() if k != "MKL_CBWR"}
-    show = "import drif, os; print(repr(os.environ.get('MKL_CBWR')), drif.MKL_PIN_LATE)"
-    for value, expect in ((None, "'AVX2' False"), ("", "'' False"), ("COMPATIBLE", "'COMPATIBLE' False")):
-        e = env if value is None else dict(env, MKL_CBWR=value)
+def _pins_after_import(var: str, cases, extra: str = "") -> tuple[dict, str]:
+    """For each (value or None, expected output) of ``cases``: a fresh process with ``var`` set
+    to the value (None: unset) imports drif and prints the variable's repr and ``extra``.
+    Returns the environment without ``var`` and the script, for further checks."""
+    env = {k: v for k, v in os.environ.items() if k != var}
+    show = f"import drif, os; print(repr(os.environ.get('{var}')){extra})"
+    for value, expect in cases:
+        e = env if value is None else dict(env, **{var: value})
         out = subprocess.run([sys.executable, "-c", show], env=e, capture_output=True, text=True)
-        assert out.stdout.strip() == expect, (value, out.stdout, out.stderr[-500:])
+        assert out.stdout.strip() == expect, (var, value, out.stdout, out.stderr[-500:])
+    return env, show
+
+
+def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_pin_is_refused():
+    env, show = _pins_after_import("MKL_CBWR", ((None, "'AVX2' False"), ("", "'' False"), ("COMPATIBLE", "'COMPATIBLE' False")),
+                                   ", drif.MKL_PIN_LATE")
     late = subprocess.run([sys.executable, "-c", "import torch; " + show + "; import importlib; importlib.reload(drif); "
                            "print(drif.MKL_PIN_LATE); from drif.run import check_kernel_pins; check_kernel_pins()"],
                           env=env, capture_output=True, text=True)
@@ -260,6 +269,10 @@ def test_importing_drif_pins_mkl_unless_the_environment_has_a_value_and_a_late_p
     check_kernel_pins(mkl_late=False)
     with pytest.raises(ConfigError, match="torch was imported before drif.*MKL_CBWR=AVX2"):
         check_kernel_pins(mkl_late=True)
+
+
+def test_importing_drif_caps_onednn_at_avx2_unless_the_environment_has_a_value():
+    _pins_after_import("ONEDNN_MAX_CPU_ISA", ((None, "'AVX2'"), ("ALL", "'ALL'"), ("AVX512_CORE", "'AVX512_CORE'")))
 
 
 @pytest.mark.skipif(not __import__("drif").MALLOC, reason="drif set no malloc parameter here (not glibc on "

@@ -20,9 +20,18 @@ other archives). ``bench/pin_probe.py`` shows it changes what torch trains on bo
 this project, and every run of the default (``results/runs/``) was made with it set on the
 command line, so with the pin the default command retrains their weights on the same CPU type.
 It must be set before torch loads MKL; ``drif.run.check_kernel_pins`` refuses a run in a
-process that imported torch before drif without a value in the environment. Torch's other
-choices (thread count, oneDNN's blocking) still vary with the CPU, so learned checkpoints and
-their metrics are bit-reproducible on the same CPU type only.
+process that imported torch before drif without a value in the environment.
+
+Importing drif also caps oneDNN, which runs torch's convolutions on the CPU, at AVX2
+(``ONEDNN_MAX_CPU_ISA=AVX2``), unless the environment has a value. On an AVX2 machine it
+changes nothing (``bench/pin_probe.py`` gives the same hash with and without it, on the AMD
+EPYC that made most default runs). On an AVX-512 AMD EPYC (Zen 4) it makes torch train what the
+AVX2 EPYC trains: the probe's hash becomes the AVX2 machine's, and the default's seed-0 stage 1
+retrained there came out byte for byte as committed (README, determinism). On the AVX-512
+Intel Xeon it changes the training too, but not to the EPYC's (results/determinism/README.md),
+so learned checkpoints and their metrics are bit-reproducible across the AMD machines and on
+the same CPU type otherwise. oneDNN reads the cap at its first convolution; a value in the
+environment wins (the default runs made on the Xeon were made without the cap).
 
 Importing drif also raises glibc's mmap threshold to 32 MiB and its trim threshold to 1 GiB
 (``drif.MALLOC``). glibc serves an array above its mmap threshold (128 KiB at start, raised as
@@ -47,8 +56,8 @@ __version__ = "0.1.0"
 NUMPY_OFF = ("X86_V4", "AVX512_ICL", "AVX512_SPR")
 #: environment variable -> value
 KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_OFF)}
-#: torch's side: MKL's reproducible branch, set unless the environment has a value
-TORCH_PINS = {"MKL_CBWR": "AVX2"}
+#: torch's side: MKL's reproducible branch and oneDNN's ISA cap, each set unless the environment has a value
+TORCH_PINS = {"MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2"}
 #: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, and the
 #: torch-side ones bench/pin_probe.py tries
 NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")
