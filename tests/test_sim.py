@@ -13,7 +13,7 @@ from drif.run import numpy_simd
 from drif.scoring import ABILITIES, score_route
 from drif.sim import layouts as L
 from drif.sim.env import DrifEnv
-from drif.sim.geometry import box_corners
+from drif.sim.geometry import box_corners, box_gap
 from drif.sim.routes import make_route, make_suite, smoke_suite, write_suite
 from drif.sim.scenarios import SCENARIOS
 
@@ -71,7 +71,7 @@ def test_conflict_windows_skip_only_segments_too_far_apart():
                     assert lay._compute_conflicts(a, b, radius=r) == win, (name, a, b, r)
                     found += len(win)
         boxes = [sg.path.bbox for sg in lay.segments.values()]
-        far += sum(max(p[0] - q[2], q[0] - p[2], p[1] - q[3], q[1] - p[3]) > 3.5 for p in boxes for q in boxes)
+        far += sum(box_gap(p, q) > 3.5 for p in boxes for q in boxes)
     assert found > 20 and far > 100                 # windows to compare, and pairs the boxes skip
 
 
@@ -212,7 +212,7 @@ def _strip(log):
     return log
 
 
-def test_the_expert_drives_the_committed_records():
+def test_the_expert_drives_the_committed_records(tmp_path):
     """The simulator and the expert, as they are now, give the committed expert row's route
     records (results/runs/expert/seed_0, made on an AMD EPYC at f6a1bb3; the datasets' shard
     digests show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
@@ -220,18 +220,22 @@ def test_the_expert_drives_the_committed_records():
     queues at a junction box and follows leaders."""
     import json
     import os
-    from drif import scoring
-    path = os.path.join(os.path.dirname(__file__), "..", "results", "runs", "expert", "seed_0", "route_records.json")
-    with open(path) as f:
-        committed = {r["index"]: r for r in json.load(f)["_checkpoint"]["records"]}
-    for scenario in ("RoundaboutYield", "SignalizedJunction", "MinorRoadEntry", "CutIn"):
-        route = route_of(scenario)
-        rec = json.loads(scoring._dumps(scoring._json_safe(scoring.score_route(run_route(route, Expert)))))
-        want = committed[route["index"]]
-        assert rec["scenario_name"] == want["scenario_name"] == scenario
-        for r in (rec, want):
+    from drif.scoring import write_outputs
+
+    def records(folder):
+        with open(os.path.join(folder, "route_records.json")) as f:
+            recs = json.load(f)["_checkpoint"]["records"]
+        for r in recs:
             r["meta"].pop("duration_system")
-        assert rec == want, scenario
+        return {r["index"]: r for r in recs}
+    committed = records(os.path.join(os.path.dirname(__file__), "..", "results", "runs", "expert", "seed_0"))
+    scenarios = ("RoundaboutYield", "SignalizedJunction", "MinorRoadEntry", "CutIn")
+    routes = [route_of(s) for s in scenarios]
+    write_outputs(tmp_path, [run_route(r, Expert) for r in routes])      # as a run writes them
+    now = records(tmp_path)
+    for scenario, route in zip(scenarios, routes):
+        assert now[route["index"]]["scenario_name"] == committed[route["index"]]["scenario_name"] == scenario
+        assert now[route["index"]] == committed[route["index"]], scenario
 
 
 def test_same_seed_same_records_whatever_the_worker_count():

@@ -151,6 +151,12 @@ def concat(paths: list[Path], name: str = "") -> Path:
     return Path(np.concatenate(pts), paths[0].width, name=name)
 
 
+def box_gap(p: tuple, q: tuple) -> float:
+    """How far apart two ``(x0, y0, x1, y1)`` boxes are along x or y, whichever is more
+    (negative where they overlap on both): a lower bound on the distance between their points."""
+    return max(p[0] - q[2], q[0] - p[2], p[1] - q[3], q[1] - p[3])
+
+
 def straight(p0, p1, ds: float = 1.0) -> np.ndarray:
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     n = max(2, int(np.ceil(np.linalg.norm(p1 - p0) / ds)) + 1)

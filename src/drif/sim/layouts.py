@@ -21,7 +21,7 @@ import numpy as np
 from highway_env.road.lane import LineType, PolyLaneFixedWidth
 from highway_env.road.road import RoadNetwork
 
-from drif.sim.geometry import Path, arc, concat, straight
+from drif.sim.geometry import Path, arc, box_gap, concat, straight
 
 LANE_W = 3.6
 C, S, N = LineType.CONTINUOUS_LINE, LineType.STRIPED, LineType.NONE
@@ -86,7 +86,7 @@ class Layout:
     dead_ends: dict = field(default_factory=dict)      # path -> s where the lane ends
     speed_limit: float = 13.9
     meta: dict = field(default_factory=dict)
-    _conflicts: dict = field(default_factory=dict)
+    _conflicts: dict = field(default_factory=dict)     # path -> {other path: windows}
     _network: RoadNetwork | None = None
 
     # ---------------------------------------------------------------- building
@@ -125,10 +125,15 @@ class Layout:
         Shared segments are following, not conflict; segments that leave the same node diverge
         and only conflict away from their common start.
         """
-        key = (a, b)
-        if key not in self._conflicts:
-            self._conflicts[key] = self._compute_conflicts(a, b)
-        return self._conflicts[key]
+        by_b = self.conflicts_from(a)
+        if b not in by_b:
+            by_b[b] = self._compute_conflicts(a, b)
+        return by_b[b]
+
+    def conflicts_from(self, a: str) -> dict:
+        """The windows of path ``a`` computed so far, by other path (``conflicts`` fills it): a
+        hot loop over many other paths reads this dict, not a call per pair."""
+        return self._conflicts.setdefault(a, {})
 
     def _compute_conflicts(self, a: str, b: str, radius: float = 3.4) -> list[tuple]:
         out = []
@@ -140,8 +145,7 @@ class Layout:
                     continue
                 sb = self.segments[nb]
                 pa, pb = sa.path, sb.path
-                (ax0, ay0, ax1, ay1), (bx0, by0, bx1, by1) = pa.bbox, pb.bbox
-                if max(ax0 - bx1, bx0 - ax1, ay0 - by1, by0 - ay1) > radius + 1e-6:
+                if box_gap(pa.bbox, pb.bbox) > radius + 1e-6:
                     continue           # boxes this far apart: every pair of samples is, so d.min() > radius
                 d = np.linalg.norm(pa.xy[:, None] - pb.xy[None], axis=-1)
                 if d.min() > radius:

@@ -114,7 +114,6 @@ class TrafficManager:
         self.layout, self.dt = layout, dt
         self.actors: list[Actor] = []
         self.stops_by_path: dict[str, list] = {}
-        self._zones: dict[str, dict] = {}            # path -> {other path: conflict windows}, filled as met
         for sl in layout.stop_lines:
             for p, s in sl.at.items():
                 self.stops_by_path.setdefault(p, []).append((s, sl))
@@ -301,7 +300,7 @@ class TrafficManager:
         if a.path_name not in paths:
             return None
         a_front, a_back = a.s + a.LENGTH / 2, a.s - a.LENGTH / 2
-        zones_with = self._zones.setdefault(a.path_name, {})   # o's path -> layout.conflicts(a's, o's)
+        zones_with = self.layout.conflicts_from(a.path_name)   # o's path -> conflicts(a's, o's), as met
         for o in everyone:
             if o is a or (o is ego and getattr(a, "flags", {}).get("ignore_ego")):
                 continue
@@ -315,7 +314,7 @@ class TrafficManager:
             if zones is None:
                 if o_name not in paths:
                     continue
-                zones = zones_with[o_name] = self.layout.conflicts(a.path_name, o_name)
+                zones = self.layout.conflicts(a.path_name, o_name)
             for a_in, a_out, b_in, b_out, pa, pb in zones:
                 if a_back > a_in - 0.5 or a_front > a_out:   # committed or passed
                     continue
