@@ -6,7 +6,8 @@ batches of the same shape, and model inference time per closed-loop step.
 
 Prints samples/s for both and their ratio (target: loader/synthetic >= 0.9), the stage-2 rate
 of each model variant (``--variants``: config overrides; by default the default model, the dense
-heads at half resolution, and static and risk heads 16 channels wide), and the median ms per
+heads at half resolution, and static and risk heads 32 channels wide, as before the default
+recipe thinned them to 16), and the median ms per
 closed-loop inference step (batch 1, CPU, one thread as in the evaluation workers).
 """
 import argparse
@@ -74,7 +75,7 @@ def main():
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--batches", type=int, default=30)
     ap.add_argument("--variants", nargs="+", default=["", "scale.dense_stride=2",
-                                                      "model.heads.static.hidden=16 model.heads.risk.hidden=16"],
+                                                      "model.heads.static.hidden=32 model.heads.risk.hidden=32"],
                     help="model variants to time, each a string of config overrides ('' = the default model, "
                          "which the loader check uses)")
     a = ap.parse_args()

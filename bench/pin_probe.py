@@ -1,5 +1,6 @@
-"""Does a kernel pin change what this machine computes? Four AdamW steps of the default model
-on synthetic batches (2 threads), then one closed-loop inference, in fresh processes that differ
+"""Does a kernel pin change what this machine computes? Four AdamW steps of the `drif` model
+(with the 32-channel heads of the runs made before 2026-12-19: ``dense_heads=wide``) on
+synthetic batches (2 threads), then one closed-loop inference, in fresh processes that differ
 only in one environment variable; prints a hash of the weights and the output per setting.
 
     python bench/pin_probe.py
@@ -36,7 +37,9 @@ def child() -> None:
     from drif.sensor import GridConfig
     from drif.train import to_torch, warm_up_cpu_math
     with initialize_config_dir(config_dir=os.path.abspath(CONF_DIR), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["+ablation=drif"])
+        # the model every hash written down was made with (32-channel static and risk heads),
+        # so hashes stay comparable across machines and sessions
+        cfg = compose(config_name="config", overrides=["+ablation=drif", "dense_heads=wide"])
     grid = GridConfig(res=1.0)
     torch.set_num_threads(2)
     warm_up_cpu_math()                 # as training does: a process's first sqrt can differ from every later one

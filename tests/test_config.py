@@ -16,11 +16,15 @@ ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF
 
 
 #: The recipe of every run in results/blind_recipe/ (the default before the path checkpoints):
-#: steering along the waypoints, whose training spacing was declared 0.5 s (README, Status)
-BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5")
-#: The default recipe (results/runs/, made as results/path_recipe/README.md says): path checkpoints,
-#: waypoints 0.4 s apart as declared. Spelled out, it composes what the default composes.
-PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4")
+#: steering along the waypoints, whose training spacing was declared 0.5 s (README, Status), and
+#: the 32-channel static and risk heads of every run made before 2026-12-19
+BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5", "dense_heads=wide")
+#: The recipe of results/runs/ (made as results/path_recipe/README.md says): path checkpoints,
+#: waypoints 0.4 s apart as declared, 32-channel static and risk heads
+PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=wide")
+#: The default recipe: that one with 16-channel static and risk heads (results/sweep_narrow_heads/).
+#: Spelled out, it composes what the default composes.
+DEFAULT_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=narrow")
 ROOT = os.path.dirname(CONF_DIR)
 
 
@@ -39,23 +43,31 @@ def test_every_ablation_composes(name):
 def test_default_is_drif_at_default_scale():
     cfg = _compose()
     assert cfg.name == "drif" and cfg.scale.name == "default" and cfg.bench.n_routes == 220
-    assert _compose() == _compose(*PATH_RECIPE)                 # spelled out, the same config
+    assert _compose() == _compose(*DEFAULT_RECIPE)              # spelled out, the same config
+    assert cfg.model.heads.static.hidden == cfg.model.heads.risk.hidden == 16 and cfg.model.heads.aux.hidden == 32
 
 
 COMMITTED = sorted(glob.glob(os.path.join(ROOT, "results", "runs", "*", "seed_*", "config.yaml")))
 
 
 @pytest.mark.skipif(not COMMITTED, reason="no committed runs in this checkout")
-def test_the_default_commands_find_every_committed_run():
-    """``python -m drif.run +ablation=<name> seed=<s>`` composes the settings each run in
-    results/runs/ was made with, so it finds the run and skips instead of remaking it."""
+def test_the_wide_heads_commands_find_every_committed_run():
+    """``python -m drif.run +ablation=<name> seed=<s> dense_heads=wide`` composes the settings each
+    run in results/runs/ was made with, so it finds the run and skips instead of remaking it; the
+    default command composes them too where the variant has neither a static nor a risk head."""
     from omegaconf import OmegaConf
     from drif.run import config_diff
     assert len(COMMITTED) == 39                                # 10 learned variants and 3 rule rows, seeds 0-2
     for saved in COMMITTED:
         name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
         made = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
-        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == [], saved
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == [], saved
+        diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
+        if made["agent"]["kind"] != "drif":
+            assert diff == [], saved                           # the rule rows build no model
+            continue
+        narrowed = [f"model.heads.{h}.hidden" for h in ("static", "risk") if made["model"]["heads"][h] is not None]
+        assert sorted(d.split(":")[0] for d in diff) == sorted(narrowed), (saved, diff)
 
 
 @pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])

@@ -225,8 +225,13 @@ def test_a_dense_heads_width_is_in_the_stage1_key_model_key_checkpoint_meta_and_
     import json
     from drif.agents.drif_agent import DRiFAgent
     from drif.pipeline import _meta, _model_key
-    thin = _cfg("drif", "model.heads.static.hidden=16", "model.heads.risk.hidden=8")
-    aux16, wide = _cfg("drif", "model.heads.aux.hidden=16"), _cfg("drif")
+    thin = _cfg("drif", "model.heads.risk.hidden=8")
+    aux16 = _cfg("drif", "model.heads.aux.hidden=16")
+    wide = _cfg("drif", "dense_heads=wide")                          # the runs made before 2026-12-19
+    default = _cfg("drif")
+    assert default.model.heads.static.hidden == default.model.heads.risk.hidden == 16   # the default recipe's widths
+    assert default.model.heads.aux.hidden == 32                                          # 16 broke stage 1
+    assert _model_key(default)["heads"]["risk"]["hidden"] == 16                         # so it hashes apart from 32
     assert wide.model.heads.static.hidden == wide.model.heads.risk.hidden == wide.model.heads.aux.hidden == 32
     assert stage1_key(thin, "d") == stage1_key(wide, "d")                 # stage 1 trains the aux head only
     assert stage1_key(aux16, "d")["aux"]["hidden"] == 16 and "hidden" not in stage1_key(wide, "d")["aux"]

@@ -2,6 +2,10 @@
 ``python -m drif.run -m '+ablation=glob(*)' seed=0,1,2`` runs it, and time every process.
 
     python results/sweep_from_nothing/drive.py --stop-at 15:25        # UTC; starts no run after it
+    python results/sweep_from_nothing/drive.py --folder results/sweep_narrow_heads   # another sweep
+
+``--folder`` (default: this one) holds the sweep's runs, logs and ``jobs.csv``; its cache is
+``cache/<the folder's name>``.
 
 Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/sweep_from_nothing
 paths.results=results/sweep_from_nothing progress=false``: the sweep's own cache, so nothing
@@ -27,8 +31,6 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
-RESULTS = os.path.relpath(HERE, ROOT)
-CACHE = os.path.join("cache", "sweep_from_nothing")
 SEEDS = (0, 1, 2)
 
 
@@ -49,34 +51,38 @@ def jobs() -> list[tuple[str, int]]:
     return [(n, s) for n in names for s in SEEDS]
 
 
-def finished(name: str, seed: int) -> bool:
-    return os.path.exists(os.path.join(HERE, "runs", name, f"seed_{seed}", "run.json"))
+def finished(folder: str, name: str, seed: int) -> bool:
+    return os.path.exists(os.path.join(folder, "runs", name, f"seed_{seed}", "run.json"))
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--stop-at", help="HH:MM UTC today: start no run after it")
+    ap.add_argument("--folder", default=HERE, help="the sweep's folder (runs, logs, jobs.csv); its cache is cache/<its name>")
     a = ap.parse_args()
+    folder = os.path.abspath(a.folder)
+    results = os.path.relpath(folder, ROOT)
+    cache = os.path.join("cache", os.path.basename(folder))
     deadline = None
     if a.stop_at:
         h, m = (int(x) for x in a.stop_at.split(":"))
         now = dt.datetime.now(dt.timezone.utc)
         deadline = now.replace(hour=h, minute=m, second=0, microsecond=0).timestamp()
-    os.makedirs(os.path.join(HERE, "logs"), exist_ok=True)
-    table = os.path.join(HERE, "jobs.csv")
+    os.makedirs(os.path.join(folder, "logs"), exist_ok=True)
+    table = os.path.join(folder, "jobs.csv")
     fields = ["name", "seed", "start_utc", "end_utc", "process_s", "rc", "cpu", "pythonpath"]
     for name, seed in jobs():
-        if finished(name, seed):
+        if finished(folder, name, seed):
             print(f"{name} seed {seed}: finished, skipped", flush=True)
             continue
-        if os.path.exists(os.path.join(HERE, "STOP")) or (deadline is not None and time.time() > deadline):
+        if os.path.exists(os.path.join(folder, "STOP")) or (deadline is not None and time.time() > deadline):
             print(f"stopping before {name} seed {seed} (STOP file or --stop-at)", flush=True)
             return
-        cmd = [sys.executable, "-m", "drif.run", f"+ablation={name}", f"seed={seed}", f"paths.cache={CACHE}",
-               f"paths.results={RESULTS}", "progress=false"]
+        cmd = [sys.executable, "-m", "drif.run", f"+ablation={name}", f"seed={seed}", f"paths.cache={cache}",
+               f"paths.results={results}", "progress=false"]
         start = time.time()
         print(f"{dt.datetime.now(dt.timezone.utc):%H:%M:%S} {name} seed {seed}: {' '.join(cmd[1:])}", flush=True)
-        with open(os.path.join(HERE, "logs", f"{name}_seed{seed}.log"), "a") as log:
+        with open(os.path.join(folder, "logs", f"{name}_seed{seed}.log"), "a") as log:
             rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
                                 env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode   # the log as it happens
         end = time.time()
@@ -91,7 +97,7 @@ def main():
             w.writerow(row)
         print(f"  {row['process_s']} s, rc {rc}", flush=True)
         if rc != 0:
-            print(f"  {name} seed {seed} failed; see {RESULTS}/logs/{name}_seed{seed}.log", flush=True)
+            print(f"  {name} seed {seed} failed; see {results}/logs/{name}_seed{seed}.log", flush=True)
 
 
 if __name__ == "__main__":

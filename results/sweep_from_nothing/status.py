@@ -1,6 +1,7 @@
 """Writes this folder's status into its README from its run folders and ``jobs.csv`` (no simulation).
 
     python results/sweep_from_nothing/status.py
+    python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads   # another sweep's folder
 
 Three tables:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
@@ -33,8 +34,8 @@ def _driving(records: list) -> list:
     return [dict(r, meta={k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}) for r in records]
 
 
-def job_rows() -> list[dict]:
-    path = os.path.join(HERE, "jobs.csv")
+def job_rows(folder: str = HERE) -> list[dict]:
+    path = os.path.join(folder, "jobs.csv")
     if not os.path.exists(path):
         return []
     with open(path) as f:
@@ -78,9 +79,13 @@ def compare_table(runs: dict, committed: dict) -> str:
 
 
 def main():
-    runs = load_runs(HERE)
+    import argparse
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--folder", default=HERE, help="the sweep's folder (drive.py --folder); its README gets the block")
+    folder = os.path.abspath(ap.parse_args().folder)
+    runs = load_runs(folder)
     have, n_runs = sum(len(v) for v in runs.values()), len(sweep_runs())
-    rows = job_rows()
+    rows = job_rows(folder)
     head = f"{have} of {n_runs} runs finished."
     if have == n_runs:
         total = sum(float(r["process_s"]) for r in rows)
@@ -92,7 +97,7 @@ def main():
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
                            sweep_projection(runs, set(runs))]))
-    write_block(os.path.join(HERE, "README.md"), "status", text)
+    write_block(os.path.join(folder, "README.md"), "status", text)
     print(text)
 
 

@@ -143,6 +143,7 @@ class DRiFModel(nn.Module):
         if "aux" in self.heads:
             self.aux_dense = DenseHead(d, 1 + 6 + 4, heads["aux"].get("hidden", 32), dense_stride)          # heatmap, boxes(6), semantic(4)
             self.aux_range = nn.Sequential(nn.AdaptiveAvgPool2d((4, 4)), nn.Flatten(), nn.Linear(16 * d, n_rays))
+        # a width absent from a checkpoint's config is the 32 of the runs made before it was a key
         if "static" in self.heads:
             self.static = DenseHead(d, heads["static"].get("classes", 5), heads["static"].get("hidden", 32),
                                     dense_stride)
