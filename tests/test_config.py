@@ -133,6 +133,13 @@ def test_a_finished_run_is_matched_on_its_settings_and_a_changed_one_is_named(tm
         run(_compose("scale=smoke", "blind=none", res))
     with pytest.raises(ConfigError, match=r"model.heads.risk.gamma: run 1.0, now <absent>"):
         run(_compose("+ablation=wo_risk", "scale=smoke", "name=drif", res))
+    # a run with the heads of before 2026-12-19, found by today's default: the widths and the fix named
+    made = _compose("scale=smoke", "dense_heads=wide", res)
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(made, resolve=True))
+    with pytest.raises(ConfigError, match=r"model.heads.risk.hidden: run <absent: 32>, now 16; "
+                                          r"model.heads.static.hidden: run <absent: 32>, now 16; .*dense_heads=wide"):
+        run(_compose("scale=smoke", res))
+    assert run(_compose("scale=smoke", "dense_heads=wide", res)) == {"DS": 2.0}
 
 
 def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):

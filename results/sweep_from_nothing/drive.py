@@ -7,10 +7,11 @@
 ``--folder`` (default: this one) holds the sweep's runs, logs and ``jobs.csv``; its cache is
 ``cache/<the folder's name>``.
 
-Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/sweep_from_nothing
-paths.results=results/sweep_from_nothing progress=false``: the sweep's own cache, so nothing
-built before is reused, and its own results folder, so ``results/runs/`` is untouched (the
-config hash leaves paths out, so a run here hashes as the committed run of the same variant).
+Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/<folder name>
+paths.results=<folder> progress=false``: the sweep's own cache, so nothing built before is
+reused, and its own results folder, so ``results/runs/`` is untouched (the config hash leaves
+paths out, so a run here hashes as the committed run of the same variant where the recipe is the
+same; with the narrow heads of 2026-12-19 that holds for the TF++ and rule rows only).
 A finished run is skipped, as the runner skips it, so the same command resumes the sweep in a
 later session. One process per run, not one Hydra multirun, so the sweep can stop between
 runs (``--stop-at``, or the file ``STOP`` in this folder) without losing a half-made run's

@@ -3,7 +3,7 @@
     python results/sweep_from_nothing/status.py
     python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads   # another sweep's folder
 
-Three tables:
+Three tables, and a fourth where runs here were made with another recipe than the committed ones:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
   (``jobs.csv``, written by ``drive.py``): the sum of the process times is the sweep's measured
   wall time so far, imports and suite building included;
@@ -11,6 +11,9 @@ Three tables:
   hash, the checkpoint bytes (where both recorded them), the 220 route records (without their
   wall times) and DS. The committed runs were made at several commits on two CPU types (their
   ``provenance``), so where a record differs this says which commit and CPU made the committed one;
+- for each learned variant whose runs here hash apart from the committed ones (another recipe,
+  e.g. the narrow heads of ``../sweep_narrow_heads/``): DS, SR and CRoute here minus committed,
+  paired per route and pooled over the seeds (``drif.report.paired_cells``);
 - while runs are missing, ``drif.report.sweep_projection`` over the runs here.
 """
 import csv
@@ -21,7 +24,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import RULE_ROWS, load_runs, sweep_projection, wall_times, write_block  # noqa: E402
+from drif.report import RULE_ROWS, load_runs, paired_cells, sweep_projection, wall_times, write_block  # noqa: E402
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..")
@@ -78,6 +81,30 @@ def compare_table(runs: dict, committed: dict) -> str:
     return "\n".join(out)
 
 
+def recipe_table(runs: dict, committed: dict) -> str:
+    """Per learned variant whose runs here hash apart from the committed ones (another recipe):
+    here - committed, paired per route and pooled over the seeds both have (``drif.report.paired``)."""
+    out = ["**Against the committed recipe** (runs here minus `../runs/`, paired per route, over the seeds both have; "
+           "only variants whose config hash differs from the committed runs'; CRoute signed so that higher is better, "
+           "as in the claims checks; with one seed the interval covers the routes only, not the seed-to-seed spread; "
+           "a pair whose committed run was made on another CPU type differs by that too)", "",
+           "| variant | seeds | DS | SR | CRoute | committed on |", "|---|---|---|---|---|---|"]
+    rows = 0
+    for name in sorted(runs):
+        if name in RULE_ROWS or name not in committed:
+            continue
+        seeds = sorted(s for s in runs[name] if s in committed[name]
+                       and runs[name][s]["provenance"].get("config_hash") != committed[name][s]["provenance"].get("config_hash"))
+        if not seeds:
+            continue
+        both = {"here": {s: runs[name][s] for s in seeds}, "committed": {s: committed[name][s] for s in seeds}}
+        cpus = sorted({committed[name][s]["provenance"].get("cpu", {}).get("model", "?") for s in seeds})
+        out.append(f"| `{name}` | {','.join(map(str, seeds))} | " + " | ".join(paired_cells(both, "here", "committed"))
+                   + f" | {'; '.join(cpus)} |")
+        rows += 1
+    return "\n".join(out) if rows else ""
+
+
 def main():
     import argparse
     ap = argparse.ArgumentParser()
@@ -91,13 +118,17 @@ def main():
         total = sum(float(r["process_s"]) for r in rows)
         head += (f" The sweep from nothing took {total:.0f} s = **{total / 3600:.2f} h** of processes "
                  f"against the {BUDGET_H:g} h budget ({'within' if total <= BUDGET_H * 3600 else 'over'} it).")
+    committed = load_runs(COMMITTED)
     text = "\n\n".join([head, wall_times(runs, order=tuple(sorted(runs))),
-                        process_table(rows), compare_table(runs, load_runs(COMMITTED))]
+                        process_table(rows), compare_table(runs, committed)]
+                       + [t for t in [recipe_table(runs, committed)] if t]
                        + ([] if have == n_runs else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
                            sweep_projection(runs, set(runs))]))
-    write_block(os.path.join(folder, "README.md"), "status", text)
+    readme = os.path.join(folder, "README.md")
+    if not (os.path.exists(readme) and write_block(readme, "status", text)):
+        sys.exit(f"{readme}: no '<!-- status:start -->' / '<!-- status:end -->' markers to write the status between; add them")
     print(text)
 
 

@@ -67,14 +67,14 @@ class AuxHeadConfig:
 @dataclass
 class StaticHeadConfig:
     classes: int = 5
-    hidden: int = 32                  # as for aux; fewer train faster (results/dense_hidden/)
+    hidden: int = 32                  # as for aux; the default recipe sets 16 (conf/dense_heads/narrow.yaml)
 
 
 @dataclass
 class RiskHeadConfig:
     supervision: str = "relative"     # relative (pairwise hinge) | absolute (regression ablation)
     gamma: float = 1.0
-    hidden: int = 32                  # as for aux
+    hidden: int = 32                  # as for the static head
 
 
 @dataclass

@@ -17,7 +17,7 @@ import time
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from drif.config import AGENTS, register, without_absent
+from drif.config import ABSENT_AT, AGENTS, register, without_absent
 
 register()
 CONF_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")
@@ -58,7 +58,7 @@ def validate(cfg: DictConfig) -> None:
         head = cfg.model.heads[name]
         if head is not None and int(head.hidden) < 1:
             raise ConfigError(f"model.heads.{name}.hidden={head.hidden}: a dense head needs at least one channel; "
-                              "32 is the default")
+                              "the default is 32 for aux and 16 for static and risk (dense_heads=narrow)")
     from drif.model import PLAN_DECODERS
     if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
         raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
@@ -143,8 +143,15 @@ def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
     drop = RUN_CONTROL + ("name",)
     a = _flat(_results_relevant(saved, drop))
     b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
-    return [f"{k}: run {a.get(k, '<absent>')}, now {b.get(k, '<absent>')}"
+    def shown(d, k):            # a key left out at its "as before" value says which value that is
+        return d[k] if k in d else f"<absent: {ABSENT_AT[k]}>" if ABSENT_AT.get(k) is not None else "<absent>"
+    return [f"{k}: run {shown(a, k)}, now {shown(b, k)}"
             for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
+
+
+#: The keys in which the default recipe's narrow heads (conf/dense_heads/narrow.yaml) differ from
+#: every run made before 2026-12-19
+WIDTHS = ("model.heads.risk.hidden", "model.heads.static.hidden")
 
 
 EVAL_VERSION = 1
@@ -288,7 +295,10 @@ def run(cfg: DictConfig) -> dict:
             diff = [] if old in (new, legacy) else [f"config hash: run {old}, now {new}"]
         if diff:
             more = f" (+{len(diff) - 3} more)" if len(diff) > 3 else ""
-            raise ConfigError(f"{out} holds a finished run made with another config ({'; '.join(diff[:3])}{more}); "
+            wide = all(d.split(":")[0] in WIDTHS for d in diff)
+            hint = ("; it has the 32-channel static and risk heads of the runs made before 2026-12-19, "
+                    "which dense_heads=wide gives" if wide else "")
+            raise ConfigError(f"{out} holds a finished run made with another config ({'; '.join(diff[:3])}{more}{hint}); "
                               "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
