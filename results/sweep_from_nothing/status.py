@@ -89,7 +89,7 @@ def recipe_table(runs: dict, committed: dict) -> str:
            "as in the claims checks; with one seed the interval covers the routes only, not the seed-to-seed spread; "
            "a pair whose committed run was made on another CPU type differs by that too)", "",
            "| variant | seeds | DS | SR | CRoute | committed on |", "|---|---|---|---|---|---|"]
-    rows = 0
+    header = len(out)
     for name in sorted(runs):
         if name in RULE_ROWS or name not in committed:
             continue
@@ -101,8 +101,7 @@ def recipe_table(runs: dict, committed: dict) -> str:
         cpus = sorted({committed[name][s]["provenance"].get("cpu", {}).get("model", "?") for s in seeds})
         out.append(f"| `{name}` | {','.join(map(str, seeds))} | " + " | ".join(paired_cells(both, "here", "committed"))
                    + f" | {'; '.join(cpus)} |")
-        rows += 1
-    return "\n".join(out) if rows else ""
+    return "\n".join(out) if len(out) > header else ""
 
 
 def main():
@@ -119,9 +118,10 @@ def main():
         head += (f" The sweep from nothing took {total:.0f} s = **{total / 3600:.2f} h** of processes "
                  f"against the {BUDGET_H:g} h budget ({'within' if total <= BUDGET_H * 3600 else 'over'} it).")
     committed = load_runs(COMMITTED)
+    recipe = recipe_table(runs, committed)
     text = "\n\n".join([head, wall_times(runs, order=tuple(sorted(runs))),
                         process_table(rows), compare_table(runs, committed)]
-                       + [t for t in [recipe_table(runs, committed)] if t]
+                       + ([recipe] if recipe else [])
                        + ([] if have == n_runs else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
