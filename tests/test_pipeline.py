@@ -111,6 +111,10 @@ def test_figures_from_a_trained_smoke_run(smoke_sweep):
     s2 = json.loads((tmp_path / "results/runs/drif_creep/seed_0/run.json").read_text())["provenance"]
     assert set(s2["wall_time_s"]) == {"eval"} and s2["artifacts"]["ckpt"] == ck
     assert s2["evaluation"]["key"] != s1["evaluation"]["key"] and not s2["evaluation"]["reused"]
+    # a config that composes another model than the checkpoint's is refused, the keys named, nothing run
+    wide = _run(tmp_path, f"agent.checkpoint={ck}", "dense_heads=wide", "name=drif_wide", variants="drif")
+    assert "model.heads.risk.hidden: checkpoint 16, composed <absent: 32>" in wide.stderr, wide.stderr[-2000:]
+    assert "(here: dense_heads=narrow)" in wide.stderr and not (tmp_path / "results/runs/drif_wide/seed_0/run.json").exists()
     bad = _run(tmp_path, f"agent.checkpoint={tmp_path}/none.pt", "name=drif_none", variants="drif")
     assert "agent.checkpoint" in bad.stderr and "final.pt" in bad.stderr
 

@@ -7,6 +7,7 @@ skipped unless ``force=true``, so re-issuing a crashed sweep resumes it.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import os
@@ -135,6 +136,11 @@ def _flat(d, prefix=""):
     return out
 
 
+def _shown(d: dict, k: str):
+    """``d[k]``; a key left out at its "as before" value says which value that is."""
+    return d[k] if k in d else f"<absent: {ABSENT_AT[k]}>" if ABSENT_AT.get(k) is not None else "<absent>"
+
+
 def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
     """The keys a finished run's saved config (its ``config.yaml``) and ``cfg`` disagree on, as
     ``key: run <old>, now <new>``. ``name`` is left out with the run-control keys: it only says
@@ -143,9 +149,7 @@ def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
     drop = RUN_CONTROL + ("name",)
     a = _flat(_results_relevant(saved, drop))
     b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
-    def shown(d, k):            # a key left out at its "as before" value says which value that is
-        return d[k] if k in d else f"<absent: {ABSENT_AT[k]}>" if ABSENT_AT.get(k) is not None else "<absent>"
-    return [f"{k}: run {shown(a, k)}, now {shown(b, k)}"
+    return [f"{k}: run {_shown(a, k)}, now {_shown(b, k)}"
             for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
 
 
@@ -181,6 +185,25 @@ def checkpoint_info(path: str) -> dict:
                           "point it at <run>/checkpoints/final.pt of a finished learned run")
     ck = torch.load(path, map_location="cpu", weights_only=False)
     return {"ckpt": path, "wall_time_s": {}, "val": ck.get("metrics", {})}
+
+
+def checkpoint_mismatch(cfg: DictConfig, path: str) -> list[str]:
+    """What the checkpoint at ``path`` was built with where ``cfg`` composes otherwise, as
+    ``key: checkpoint <its value>, composed <cfg's>``: the model (encoder, heads, widths, blind
+    inputs) and its inputs (grid, frames, stride). The agent builds what the checkpoint says, so a
+    run whose config said otherwise would record a model it did not evaluate."""
+    with open(os.path.join(os.path.dirname(path), "config.json")) as f:
+        meta = json.load(f)["config"]
+    c = OmegaConf.to_container(cfg, resolve=True)
+    m = without_absent({"model": copy.deepcopy(c["model"])})["model"]
+    def pick(d):
+        return {"model.encoder": d["encoder"], "model.heads": {k: v for k, v in d["heads"].items() if v is not None},
+                "model.blind": sorted(d["blind"]) if d.get("blind") else None, "model.dense_stride": d.get("dense_stride"),
+                "data.grid": d["grid"], "data.frames": d["frames"], "data.stride": d["stride"]}
+    a = _flat(pick(meta))
+    b = _flat(pick(dict(m, grid=c["data"]["grid"], frames=c["data"]["frames"], stride=c["data"]["stride"])))
+    return [f"{k}: checkpoint {_shown(a, k)}, composed {_shown(b, k)}"
+            for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
 
 
 def git_sha() -> str | None:
@@ -281,6 +304,17 @@ def run(cfg: DictConfig) -> dict:
 
     validate(cfg)
     check_kernel_pins()
+    if cfg.agent.kind == "drif" and cfg.agent.checkpoint:
+        checkpoint_info(cfg.agent.checkpoint)            # a missing checkpoint: its own one-line error
+        diff = checkpoint_mismatch(cfg, cfg.agent.checkpoint)
+        if diff:
+            widths = {d.split(":")[0]: d.split("checkpoint ")[1].split(",")[0] for d in diff}
+            group = ({"<absent: 32>": "wide", "16": "narrow"}.get(next(iter(set(widths.values()))))
+                     if set(widths) <= set(WIDTHS) and len(set(widths.values())) == 1 else None)
+            hint = f" (here: dense_heads={group})" if group else ""
+            raise ConfigError(f"agent.checkpoint {cfg.agent.checkpoint} was built otherwise than the config composes "
+                              f"({'; '.join(diff[:3])}{f' (+{len(diff) - 3} more)' if len(diff) > 3 else ''}); "
+                              f"compose the checkpoint's settings{hint} so that the run records the model it evaluates")
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:
