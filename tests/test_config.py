@@ -47,7 +47,11 @@ def test_default_is_drif_at_default_scale():
     assert cfg.model.heads.static.hidden == cfg.model.heads.risk.hidden == 16 and cfg.model.heads.aux.hidden == 32
 
 
-COMMITTED = sorted(glob.glob(os.path.join(ROOT, "results", "runs", "*", "seed_*", "config.yaml")))
+def _saved_configs(folder):
+    return sorted(glob.glob(os.path.join(ROOT, "results", folder, "*", "seed_*", "config.yaml")))
+
+
+COMMITTED = _saved_configs("runs")
 
 
 @pytest.mark.skipif(not COMMITTED, reason="no committed runs in this checkout")
@@ -68,6 +72,21 @@ def test_the_wide_heads_commands_find_every_committed_run():
             continue
         narrowed = [f"model.heads.{h}.hidden" for h in ("static", "risk") if made["model"]["heads"][h] is not None]
         assert sorted(d.split(":")[0] for d in diff) == sorted(narrowed), (saved, diff)
+
+
+SWEEP = _saved_configs(os.path.join("sweep_narrow_heads", "runs"))
+
+
+@pytest.mark.skipif(not SWEEP, reason="no runs of the default recipe's sweep in this checkout")
+def test_the_default_commands_find_every_run_of_the_default_recipes_sweep():
+    """Each run in results/sweep_narrow_heads/runs/ (the sweep that is to replace results/runs/)
+    is what ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside."""
+    from omegaconf import OmegaConf
+    from drif.run import config_diff
+    for saved in SWEEP:
+        name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
+        made = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == [], saved
 
 
 @pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])

@@ -2,12 +2,16 @@
 
     python results/sweep_from_nothing/status.py
     python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads   # another sweep's folder
+    python results/sweep_from_nothing/status.py --folder F --runs results --committed results/wide_heads_recipe
+        # a sweep whose runs were moved to results/runs/, against the archive of the runs they replaced
+    python results/sweep_from_nothing/status.py --folder F --runs results --committed results/wide_heads_recipe
+        # a sweep whose runs were moved to results/runs/, against the archive of the runs they replaced
 
 Three tables, and a fourth where runs here were made with another recipe than the committed ones:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
   (``jobs.csv``, written by ``drive.py``): the sum of the process times is the sweep's measured
   wall time so far, imports and suite building included;
-- each run against the committed run of the same variant and seed in ``../runs/``: the config
+- each run against the committed run of the same variant and seed in ``../runs/`` (``--committed``): the config
   hash, the checkpoint bytes (where both recorded them), the 220 route records (without their
   wall times) and DS. The committed runs were made at several commits on two CPU types (their
   ``provenance``), so where a record differs this says which commit and CPU made the committed one;
@@ -57,8 +61,8 @@ def process_table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-def compare_table(runs: dict, committed: dict) -> str:
-    out = ["**Against the committed run** (`../runs/<name>/seed_<s>`)", "",
+def compare_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
+    out = [f"**Against the committed run** (`{where}<name>/seed_<s>`)", "",
            "| run | seed | committed at | committed on | config hash | checkpoints | route records | DS here | DS committed |",
            "|---|---|---|---|---|---|---|---|---|"]
     same = 0
@@ -81,10 +85,10 @@ def compare_table(runs: dict, committed: dict) -> str:
     return "\n".join(out)
 
 
-def recipe_table(runs: dict, committed: dict) -> str:
+def recipe_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
     """Per learned variant whose runs here hash apart from the committed ones (another recipe):
     here - committed, paired per route and pooled over the seeds both have (``drif.report.paired``)."""
-    out = ["**Against the committed recipe** (runs here minus `../runs/`, paired per route, over the seeds both have; "
+    out = [f"**Against the committed recipe** (runs here minus `{where}`, paired per route, over the seeds both have; "
            "only variants whose config hash differs from the committed runs'; CRoute signed so that higher is better, "
            "as in the claims checks; with one seed the interval covers the routes only, not the seed-to-seed spread; "
            "a pair whose committed run was made on another CPU type differs by that too)", "",
@@ -108,8 +112,11 @@ def main():
     import argparse
     ap = argparse.ArgumentParser()
     ap.add_argument("--folder", default=HERE, help="the sweep's folder (drive.py --folder); its README gets the block")
-    folder = os.path.abspath(ap.parse_args().folder)
-    runs = load_runs(folder)
+    ap.add_argument("--runs", help="the folder whose runs/ holds the sweep's runs (default: --folder)")
+    ap.add_argument("--committed", default=COMMITTED, help="the folder whose runs/ the sweep is compared with (default: results/)")
+    a = ap.parse_args()
+    folder = os.path.abspath(a.folder)
+    runs = load_runs(os.path.abspath(a.runs or folder))
     have, n_runs = sum(len(v) for v in runs.values()), len(sweep_runs())
     rows = job_rows(folder)
     head = f"{have} of {n_runs} runs finished."
@@ -117,10 +124,11 @@ def main():
         total = sum(float(r["process_s"]) for r in rows)
         head += (f" The sweep from nothing took {total:.0f} s = **{total / 3600:.2f} h** of processes "
                  f"against the {BUDGET_H:g} h budget ({'within' if total <= BUDGET_H * 3600 else 'over'} it).")
-    committed = load_runs(COMMITTED)
-    recipe = recipe_table(runs, committed)
+    committed = load_runs(os.path.abspath(a.committed))
+    where = os.path.relpath(os.path.join(os.path.abspath(a.committed), "runs"), folder) + "/"
+    recipe = recipe_table(runs, committed, where)
     text = "\n\n".join([head, wall_times(runs, order=tuple(sorted(runs))),
-                        process_table(rows), compare_table(runs, committed)]
+                        process_table(rows), compare_table(runs, committed, where)]
                        + ([recipe] if recipe else [])
                        + ([] if have == n_runs else
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
