@@ -1,0 +1,86 @@
+"""Narrow heads against wide, by scenario type: is a change confined to some scenarios (no simulation).
+
+    python results/sweep_narrow_heads/by_scenario.py
+    python results/sweep_narrow_heads/by_scenario.py --here results --committed results/wide_heads_recipe
+
+For every learned run here whose config hash differs from the committed run of the same variant
+and seed (the variants with a static or a risk head: another recipe), and every scenario type of
+the suite: the mean DS of that type's routes here minus committed, route for route. A (variant,
+seed) pair is one unit; the table gives, per scenario type, the units' mean and 95 % t interval,
+and how many units are negative. The units share stage-1 checkpoints and training data within a
+seed, so they are not independent: read the interval as a lower bound on the uncertainty. The
+``drif`` rows are listed on their own, per seed. The block goes into this folder's README.
+"""
+import argparse
+import os
+import sys
+from collections import defaultdict
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from drif.report import RULE_ROWS, load_runs, mean_ci, write_block  # noqa: E402
+
+
+def scenario_means(records: list, other: list) -> dict:
+    """scenario type -> mean of (DS here - DS committed) over that type's routes both drove."""
+    b = {r["route_id"]: r["scores"]["score_composed"] for r in other}
+    d = defaultdict(list)
+    for r in records:
+        if r["route_id"] in b:
+            d[r["scenario_name"]].append(r["scores"]["score_composed"] - b[r["route_id"]])
+    return {k: sum(v) / len(v) for k, v in d.items()}
+
+
+def units(here: dict, committed: dict) -> dict:
+    """(variant, seed) -> scenario type -> mean DS difference, for the learned runs that hash apart."""
+    out = {}
+    for name in sorted(here):
+        if name in RULE_ROWS or name not in committed:
+            continue
+        for seed in sorted(here[name]):
+            a, b = here[name][seed], committed[name].get(seed)
+            if b is None or a["provenance"].get("config_hash") == b["provenance"].get("config_hash"):
+                continue
+            out[(name, seed)] = scenario_means(a["records"], b["records"])
+    return out
+
+
+def table(u: dict, here: dict, committed: dict) -> str:
+    if not u:
+        return "No learned run here hashes apart from a committed run of the same variant and seed."
+    names = sorted({n for n, _ in u})
+    drif_seeds = sorted(s for n, s in u if n == "drif")
+    counts = defaultdict(int)
+    for r in next(iter(here[names[0]].values()))["records"]:
+        counts[r["scenario_name"]] += 1
+    out = [f"**By scenario type** (DS here minus committed, route for route, averaged over each type's routes; "
+           f"{len(u)} units = (variant, seed) pairs: {', '.join(f'`{n}`' for n in names)}; "
+           "mean and 95 % t interval over the units, which share stage 1 and data within a seed)", "",
+           "| scenario | routes | mean over units | units < 0 | " + " | ".join(f"`drif` s{s}" for s in drif_seeds) + " |",
+           "|---|---|---|---|" + "---|" * len(drif_seeds)]
+    for scen in sorted(counts):
+        vals = [v[scen] for v in u.values() if scen in v]
+        m, ci = mean_ci(vals)
+        ci_s = f" ± {ci:.1f}" if ci is not None else ""
+        out.append(f"| {scen} | {counts[scen]} | {m:+.1f}{ci_s} | {sum(x < 0 for x in vals)} of {len(vals)} | "
+                   + " | ".join(f"{u[('drif', s)].get(scen, float('nan')):+.1f}" for s in drif_seeds) + " |")
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--here", default=HERE, help="the folder whose runs/ holds the narrow heads' runs")
+    ap.add_argument("--committed", default=os.path.join(HERE, ".."), help="the folder whose runs/ holds the wide heads' runs")
+    a = ap.parse_args()
+    here, committed = load_runs(os.path.abspath(a.here)), load_runs(os.path.abspath(a.committed))
+    text = table(units(here, committed), here, committed)
+    readme = os.path.join(HERE, "README.md")
+    if not write_block(readme, "by_scenario", text):
+        sys.exit(f"{readme}: no '<!-- by_scenario:start -->' / '<!-- by_scenario:end -->' markers; add them")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
