@@ -51,6 +51,13 @@ def _saved_configs(folder):
     return sorted(glob.glob(os.path.join(ROOT, "results", folder, "*", "seed_*", "config.yaml")))
 
 
+def _made(saved):
+    """A saved run config's variant, seed and settings."""
+    from omegaconf import OmegaConf
+    name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
+    return name, seed, OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+
+
 COMMITTED = _saved_configs("runs")
 
 
@@ -59,12 +66,10 @@ def test_the_wide_heads_commands_find_every_committed_run():
     """``python -m drif.run +ablation=<name> seed=<s> dense_heads=wide`` composes the settings each
     run in results/runs/ was made with, so it finds the run and skips instead of remaking it; the
     default command composes them too where the variant has neither a static nor a risk head."""
-    from omegaconf import OmegaConf
     from drif.run import config_diff
     assert len(COMMITTED) == 39                                # 10 learned variants and 3 rule rows, seeds 0-2
     for saved in COMMITTED:
-        name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
-        made = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+        name, seed, made = _made(saved)
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == [], saved
         diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
         if made["agent"]["kind"] != "drif":
@@ -81,11 +86,9 @@ SWEEP = _saved_configs(os.path.join("sweep_narrow_heads", "runs"))
 def test_the_default_commands_find_every_run_of_the_default_recipes_sweep():
     """Each run in results/sweep_narrow_heads/runs/ (the sweep that is to replace results/runs/)
     is what ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside."""
-    from omegaconf import OmegaConf
     from drif.run import config_diff
     for saved in SWEEP:
-        name, seed = saved.split(os.sep)[-3], saved.split(os.sep)[-2][len("seed_"):]
-        made = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+        name, seed, made = _made(saved)
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == [], saved
 
 

@@ -4,8 +4,6 @@
     python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads   # another sweep's folder
     python results/sweep_from_nothing/status.py --folder F --runs results --committed results/wide_heads_recipe
         # a sweep whose runs were moved to results/runs/, against the archive of the runs they replaced
-    python results/sweep_from_nothing/status.py --folder F --runs results --committed results/wide_heads_recipe
-        # a sweep whose runs were moved to results/runs/, against the archive of the runs they replaced
 
 Three tables, and a fourth where runs here were made with another recipe than the committed ones:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
@@ -85,6 +83,20 @@ def compare_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
     return "\n".join(out)
 
 
+def hashed_apart(runs: dict, committed: dict) -> dict:
+    """Learned variant -> the seeds (sorted) whose run here hashes apart from the committed run of
+    the same variant and seed: made with another recipe. Variants without such a seed are left out."""
+    out = {}
+    for name in sorted(runs):
+        if name in RULE_ROWS or name not in committed:
+            continue
+        seeds = sorted(s for s in runs[name] if s in committed[name]
+                       and runs[name][s]["provenance"].get("config_hash") != committed[name][s]["provenance"].get("config_hash"))
+        if seeds:
+            out[name] = seeds
+    return out
+
+
 def recipe_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
     """Per learned variant whose runs here hash apart from the committed ones (another recipe):
     here - committed, paired per route and pooled over the seeds both have (``drif.report.paired``)."""
@@ -94,13 +106,7 @@ def recipe_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
            "a pair whose committed run was made on another CPU type differs by that too)", "",
            "| variant | seeds | DS | SR | CRoute | committed on |", "|---|---|---|---|---|---|"]
     header = len(out)
-    for name in sorted(runs):
-        if name in RULE_ROWS or name not in committed:
-            continue
-        seeds = sorted(s for s in runs[name] if s in committed[name]
-                       and runs[name][s]["provenance"].get("config_hash") != committed[name][s]["provenance"].get("config_hash"))
-        if not seeds:
-            continue
+    for name, seeds in hashed_apart(runs, committed).items():
         both = {"here": {s: runs[name][s] for s in seeds}, "committed": {s: committed[name][s] for s in seeds}}
         cpus = sorted({committed[name][s]["provenance"].get("cpu", {}).get("model", "?") for s in seeds})
         out.append(f"| `{name}` | {','.join(map(str, seeds))} | " + " | ".join(paired_cells(both, "here", "committed"))

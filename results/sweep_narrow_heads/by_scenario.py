@@ -17,37 +17,30 @@ import sys
 from collections import defaultdict
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "sweep_from_nothing")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import RULE_ROWS, load_runs, mean_ci, write_block  # noqa: E402
+from drif.report import load_runs, mean_ci, per_route, write_block  # noqa: E402
+from status import hashed_apart  # noqa: E402  (the sweep status script: which runs were made with another recipe)
 
 
 def scenario_means(records: list, other: list) -> dict:
     """scenario type -> mean of (DS here - DS committed) over that type's routes both drove."""
-    b = {r["route_id"]: r["scores"]["score_composed"] for r in other}
+    a, b = per_route(records, "DS"), per_route(other, "DS")
     d = defaultdict(list)
     for r in records:
         if r["route_id"] in b:
-            d[r["scenario_name"]].append(r["scores"]["score_composed"] - b[r["route_id"]])
+            d[r["scenario_name"]].append(a[r["route_id"]] - b[r["route_id"]])
     return {k: sum(v) / len(v) for k, v in d.items()}
 
 
 def units(here: dict, committed: dict) -> dict:
     """(variant, seed) -> scenario type -> mean DS difference, for the learned runs that hash apart."""
-    out = {}
-    for name in sorted(here):
-        if name in RULE_ROWS or name not in committed:
-            continue
-        for seed in sorted(here[name]):
-            a, b = here[name][seed], committed[name].get(seed)
-            if b is None or a["provenance"].get("config_hash") == b["provenance"].get("config_hash"):
-                continue
-            out[(name, seed)] = scenario_means(a["records"], b["records"])
-    return out
+    return {(name, seed): scenario_means(here[name][seed]["records"], committed[name][seed]["records"])
+            for name, seeds in hashed_apart(here, committed).items() for seed in seeds}
 
 
-def table(u: dict, here: dict, committed: dict) -> str:
+def table(u: dict, here: dict) -> str:
     if not u:
         return "No learned run here hashes apart from a committed run of the same variant and seed."
     names = sorted({n for n, _ in u})
@@ -75,7 +68,7 @@ def main():
     ap.add_argument("--committed", default=os.path.join(HERE, ".."), help="the folder whose runs/ holds the wide heads' runs")
     a = ap.parse_args()
     here, committed = load_runs(os.path.abspath(a.here)), load_runs(os.path.abspath(a.committed))
-    text = table(units(here, committed), here, committed)
+    text = table(units(here, committed), here)
     readme = os.path.join(HERE, "README.md")
     if not write_block(readme, "by_scenario", text):
         sys.exit(f"{readme}: no '<!-- by_scenario:start -->' / '<!-- by_scenario:end -->' markers; add them")

@@ -141,6 +141,11 @@ def _shown(d: dict, k: str):
     return d[k] if k in d else f"<absent: {ABSENT_AT[k]}>" if ABSENT_AT.get(k) is not None else "<absent>"
 
 
+def _differing(a: dict, b: dict) -> list[str]:
+    """The keys two flat configs disagree on (a key missing from one counts as ``<absent>``)."""
+    return [k for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
+
+
 def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
     """The keys a finished run's saved config (its ``config.yaml``) and ``cfg`` disagree on, as
     ``key: run <old>, now <new>``. ``name`` is left out with the run-control keys: it only says
@@ -149,13 +154,14 @@ def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
     drop = RUN_CONTROL + ("name",)
     a = _flat(_results_relevant(saved, drop))
     b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
-    return [f"{k}: run {_shown(a, k)}, now {_shown(b, k)}"
-            for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
+    return [f"{k}: run {_shown(a, k)}, now {_shown(b, k)}" for k in _differing(a, b)]
 
 
 #: The keys in which the default recipe's narrow heads (conf/dense_heads/narrow.yaml) differ from
 #: every run made before 2026-12-19
 WIDTHS = ("model.heads.risk.hidden", "model.heads.static.hidden")
+#: The dense_heads option (conf/dense_heads/) that gives a width, as ``_shown`` writes it
+DENSE_HEADS = {"<absent: 32>": "wide", 16: "narrow"}
 
 
 EVAL_VERSION = 1
@@ -178,20 +184,22 @@ def eval_key(routes: list[dict], kind: str, ckpt: str | None, options: dict | No
 
 
 def checkpoint_info(path: str) -> dict:
-    """``agent.checkpoint``: evaluate an existing stage-2 checkpoint (no data, no training)."""
+    """``agent.checkpoint``: evaluate an existing stage-2 checkpoint (no data, no training); its
+    files were checked by ``checkpoint_mismatch`` when the run started."""
     import torch
-    if not os.path.isfile(path) or not os.path.isfile(os.path.join(os.path.dirname(path), "config.json")):
-        raise ConfigError(f"agent.checkpoint {path!r} is not a stage-2 final.pt next to its config.json; "
-                          "point it at <run>/checkpoints/final.pt of a finished learned run")
     ck = torch.load(path, map_location="cpu", weights_only=False)
     return {"ckpt": path, "wall_time_s": {}, "val": ck.get("metrics", {})}
 
 
-def checkpoint_mismatch(cfg: DictConfig, path: str) -> list[str]:
-    """What the checkpoint at ``path`` was built with where ``cfg`` composes otherwise, as
-    ``key: checkpoint <its value>, composed <cfg's>``: the model (encoder, heads, widths, blind
-    inputs) and its inputs (grid, frames, stride). The agent builds what the checkpoint says, so a
-    run whose config said otherwise would record a model it did not evaluate."""
+def checkpoint_mismatch(cfg: DictConfig, path: str) -> dict:
+    """key -> (the checkpoint's value, ``cfg``'s) where the checkpoint at ``path`` was built
+    otherwise than ``cfg`` composes: the model (encoder, heads, widths, blind inputs) and its inputs
+    (grid, frames, stride). The agent builds what the checkpoint says, so a run whose config said
+    otherwise would record a model it did not evaluate. A path that is not a stage-2 checkpoint
+    next to its config.json is refused."""
+    if not os.path.isfile(path) or not os.path.isfile(os.path.join(os.path.dirname(path), "config.json")):
+        raise ConfigError(f"agent.checkpoint {path!r} is not a stage-2 final.pt next to its config.json; "
+                          "point it at <run>/checkpoints/final.pt of a finished learned run")
     with open(os.path.join(os.path.dirname(path), "config.json")) as f:
         meta = json.load(f)["config"]
     c = OmegaConf.to_container(cfg, resolve=True)
@@ -202,8 +210,7 @@ def checkpoint_mismatch(cfg: DictConfig, path: str) -> list[str]:
                 "data.grid": d["grid"], "data.frames": d["frames"], "data.stride": d["stride"]}
     a = _flat(pick(meta))
     b = _flat(pick(dict(m, grid=c["data"]["grid"], frames=c["data"]["frames"], stride=c["data"]["stride"])))
-    return [f"{k}: checkpoint {_shown(a, k)}, composed {_shown(b, k)}"
-            for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
+    return {k: (_shown(a, k), _shown(b, k)) for k in _differing(a, b)}
 
 
 def git_sha() -> str | None:
@@ -305,15 +312,14 @@ def run(cfg: DictConfig) -> dict:
     validate(cfg)
     check_kernel_pins()
     if cfg.agent.kind == "drif" and cfg.agent.checkpoint:
-        checkpoint_info(cfg.agent.checkpoint)            # a missing checkpoint: its own one-line error
         diff = checkpoint_mismatch(cfg, cfg.agent.checkpoint)
         if diff:
-            widths = {d.split(":")[0]: d.split("checkpoint ")[1].split(",")[0] for d in diff}
-            group = ({"<absent: 32>": "wide", "16": "narrow"}.get(next(iter(set(widths.values()))))
-                     if set(widths) <= set(WIDTHS) and len(set(widths.values())) == 1 else None)
+            theirs = {c for c, _ in diff.values()} if set(diff) <= set(WIDTHS) else set()   # widths: hashable
+            group = DENSE_HEADS.get(next(iter(theirs))) if len(theirs) == 1 else None
             hint = f" (here: dense_heads={group})" if group else ""
+            lines = [f"{k}: checkpoint {c}, composed {m}" for k, (c, m) in diff.items()]
             raise ConfigError(f"agent.checkpoint {cfg.agent.checkpoint} was built otherwise than the config composes "
-                              f"({'; '.join(diff[:3])}{f' (+{len(diff) - 3} more)' if len(diff) > 3 else ''}); "
+                              f"({'; '.join(lines[:3])}{f' (+{len(lines) - 3} more)' if len(lines) > 3 else ''}); "
                               f"compose the checkpoint's settings{hint} so that the run records the model it evaluates")
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
