@@ -2,8 +2,8 @@
 # with the model blind to the ego's own motion (blind: motion; blind=none gives the paper's literal
 # inputs), steering along TF++'s path checkpoints (path: tfpp; path=none steers along the
 # waypoints) and with 16-channel static and risk heads (dense_heads: narrow; dense_heads=wide
-# gives the 32 channels of every run made before 2026-12-19, results/runs/ among them until the
-# narrow heads' sweep replaces it), see README "The default recipe". The training waypoints are
+# gives the 32 channels of every run made before 2026-12-19, archived in results/wide_heads_recipe/
+# and the other archives), see README "The default recipe". The training waypoints are
 # 0.4 s apart (data.waypoint_dt, the schema's default). The earlier recipes' runs are archived:
 # results/blind_recipe/ (path=none data.waypoint_dt=0.5) and results/paper_recipe/.
 # Variants are deltas in conf/ablation/ (python -m drif.run +ablation=<name>).

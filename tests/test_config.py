@@ -19,10 +19,12 @@ ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF
 #: steering along the waypoints, whose training spacing was declared 0.5 s (README, Status), and
 #: the 32-channel static and risk heads of every run made before 2026-12-19
 BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5", "dense_heads=wide")
-#: The recipe of results/runs/ (made as results/path_recipe/README.md says): path checkpoints,
-#: waypoints 0.4 s apart as declared, 32-channel static and risk heads
+#: The recipe of results/wide_heads_recipe/runs/ (made as results/path_recipe/README.md says; the
+#: default's tables until 2026-12-20): path checkpoints, waypoints 0.4 s apart as declared,
+#: 32-channel static and risk heads
 PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=wide")
-#: The default recipe: that one with 16-channel static and risk heads (results/sweep_narrow_heads/).
+#: The default recipe: that one with 16-channel static and risk heads (results/runs/, made by the
+#: measured sweep of results/sweep_narrow_heads/).
 #: Spelled out, it composes what the default composes.
 DEFAULT_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=narrow")
 ROOT = os.path.dirname(CONF_DIR)
@@ -58,38 +60,41 @@ def _made(saved):
     return name, seed, OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
 
 
+WIDE = _saved_configs(os.path.join("wide_heads_recipe", "runs"))
+
+
+@pytest.mark.skipif(not WIDE, reason="no archived wide-heads runs in this checkout")
+def test_the_wide_heads_commands_find_every_archived_run():
+    """``python -m drif.run +ablation=<name> seed=<s> dense_heads=wide`` composes the settings each
+    run in results/wide_heads_recipe/runs/ was made with, so with that folder as ``paths.results``
+    it finds the run and skips instead of remaking it; the default command composes them too where
+    the variant has neither a static nor a risk head."""
+    from drif.run import config_diff
+    assert len(WIDE) == 39                                     # 10 learned variants and 3 rule rows, seeds 0-2
+    for saved in WIDE:
+        name, seed, made = _made(saved)
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == {}, saved
+        diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
+        if made["agent"]["kind"] != "drif":
+            assert diff == {}, saved                           # the rule rows build no model
+            continue
+        narrowed = [f"model.heads.{h}.hidden" for h in ("static", "risk") if made["model"]["heads"][h] is not None]
+        assert sorted(diff) == sorted(narrowed), (saved, diff)
+
+
 COMMITTED = _saved_configs("runs")
 
 
 @pytest.mark.skipif(not COMMITTED, reason="no committed runs in this checkout")
-def test_the_wide_heads_commands_find_every_committed_run():
-    """``python -m drif.run +ablation=<name> seed=<s> dense_heads=wide`` composes the settings each
-    run in results/runs/ was made with, so it finds the run and skips instead of remaking it; the
-    default command composes them too where the variant has neither a static nor a risk head."""
+def test_the_default_commands_find_every_committed_run():
+    """Each run in results/runs/ (the measured sweep of results/sweep_narrow_heads/) is what
+    ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside, so the sweep
+    command finds all 39 and skips them."""
     from drif.run import config_diff
-    assert len(COMMITTED) == 39                                # 10 learned variants and 3 rule rows, seeds 0-2
+    assert len(COMMITTED) == 39
     for saved in COMMITTED:
         name, seed, made = _made(saved)
-        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == [], saved
-        diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
-        if made["agent"]["kind"] != "drif":
-            assert diff == [], saved                           # the rule rows build no model
-            continue
-        narrowed = [f"model.heads.{h}.hidden" for h in ("static", "risk") if made["model"]["heads"][h] is not None]
-        assert sorted(d.split(":")[0] for d in diff) == sorted(narrowed), (saved, diff)
-
-
-SWEEP = _saved_configs(os.path.join("sweep_narrow_heads", "runs"))
-
-
-@pytest.mark.skipif(not SWEEP, reason="no runs of the default recipe's sweep in this checkout")
-def test_the_default_commands_find_every_run_of_the_default_recipes_sweep():
-    """Each run in results/sweep_narrow_heads/runs/ (the sweep that is to replace results/runs/)
-    is what ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside."""
-    from drif.run import config_diff
-    for saved in SWEEP:
-        name, seed, made = _made(saved)
-        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == [], saved
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
 @pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])
@@ -151,17 +156,24 @@ def test_a_finished_run_is_matched_on_its_settings_and_a_changed_one_is_named(tm
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(made, resolve=True))
     (run_dir / "run.json").write_text(json.dumps({"metrics": {"DS": 2.0}, "provenance": {"config_hash": "x"}}))
     assert run(_compose("scale=smoke", res)) == {"DS": 2.0} and "skipping" in capsys.readouterr().out
-    with pytest.raises(ConfigError, match=r"model.blind: run \['speed', 'accel', 'yaw_rate'\], now <absent>"):
+    with pytest.raises(ConfigError, match=r"model.blind: run \['speed', 'accel', 'yaw_rate'\], composed <absent>"):
         run(_compose("scale=smoke", "blind=none", res))
-    with pytest.raises(ConfigError, match=r"model.heads.risk.gamma: run 1.0, now <absent>"):
+    with pytest.raises(ConfigError, match=r"model.heads.risk.gamma: run 1.0, composed <absent>"):
         run(_compose("+ablation=wo_risk", "scale=smoke", "name=drif", res))
     # a run with the heads of before 2026-12-19, found by today's default: the widths and the fix named
     made = _compose("scale=smoke", "dense_heads=wide", res)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(made, resolve=True))
-    with pytest.raises(ConfigError, match=r"model.heads.risk.hidden: run <absent: 32>, now 16; "
-                                          r"model.heads.static.hidden: run <absent: 32>, now 16; .*dense_heads=wide"):
+    with pytest.raises(ConfigError, match=r"model.heads.risk.hidden: run <absent: 32>, composed 16; "
+                                          r"model.heads.static.hidden: run <absent: 32>, composed 16\); "
+                                          r"dense_heads=wide finds it, force=true"):
         run(_compose("scale=smoke", res))
     assert run(_compose("scale=smoke", "dense_heads=wide", res)) == {"DS": 2.0}
+    # and the other way round: a run of today's default, found with dense_heads=wide
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(_compose("scale=smoke", res), resolve=True))
+    with pytest.raises(ConfigError, match=r"run 16, composed <absent: 32>\); dense_heads=narrow finds it"):
+        run(_compose("scale=smoke", "dense_heads=wide", res))
+    with pytest.raises(ConfigError, match=r"another config \(model.blind: [^)]*\); force=true"):   # no hint: not widths alone
+        run(_compose("scale=smoke", "dense_heads=wide", "blind=none", res))
 
 
 def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):

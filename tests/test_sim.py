@@ -214,8 +214,9 @@ def _strip(log):
 
 def test_the_expert_drives_the_committed_records(tmp_path):
     """The simulator and the expert, as they are now, give the committed expert row's route
-    records (results/runs/expert/seed_0, made on an AMD EPYC at f6a1bb3; the datasets' shard
-    digests show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
+    records (results/runs/expert/seed_0, made on an AVX-512 AMD EPYC at b9583c6, route for route the
+    records the AVX2 EPYC made at f6a1bb3, results/wide_heads_recipe/; the datasets' shard digests
+    show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
     changes a single bit of a drive fails here. Routes whose traffic yields at conflict zones,
     queues at a junction box and follows leaders."""
     import json

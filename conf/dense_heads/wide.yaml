@@ -1,6 +1,6 @@
 # @package model.heads
 # The static and risk heads 32 channels wide, as in every run made before 2026-12-19
-# (results/runs/ until the narrow heads' sweep replaces it, and every archive); dense_heads=wide
+# (results/wide_heads_recipe/ and every other archive); dense_heads=wide
 # composes their configs (32 is the schema's default, which hashes as before).
 static:
   hidden: 32

@@ -6,11 +6,12 @@ Three sets of `drif` runs of the default recipe, all with the same command and s
 
 - "EPYC, before f6a1bb3": the rows the default's tables held until they were replaced
   (before_refactor/runs/drif/seed_<s>), made on an AMD EPYC (AVX2) before the refactor f6a1bb3;
-- "EPYC, current": the default's rows now (../runs/drif/seed_<s>), made on an AMD EPYC after it;
+- "EPYC, current": the default's rows until 2026-12-19 (../wide_heads_recipe/runs/drif/seed_<s>), made
+  on an AMD EPYC after it;
 - "Xeon": made on an Intel Xeon (AVX-512) after it (runs/drif/seed_<s>), seeds 0 and 2.
 
 Then the paired differences between them (per seed and pooled over the seeds both have), and,
-per seed, every Xeon-made row of ../runs against the EPYC's current `drif` and the Xeon's.
+per seed, every Xeon-made row of ../wide_heads_recipe/runs against the EPYC's current `drif` and the Xeon's.
 The paired differences use drif.report.paired, as the claims checks do.
 """
 import os
@@ -70,7 +71,7 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
 
 
 def main():
-    recipe = load_runs(os.path.join(HERE, ".."))
+    recipe = load_runs(os.path.join(HERE, "..", "wide_heads_recipe"))
     sets = {PRE: load_runs(os.path.join(HERE, "before_refactor"))["drif"],
             CUR: recipe["drif"],
             XEON: load_runs(HERE)["drif"]}

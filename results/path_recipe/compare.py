@@ -2,7 +2,8 @@
 
     python results/path_recipe/compare.py      # prints the table and writes it into README.md
 
-The next recipe's runs are the default's since the switch (../runs); the recipe before it,
+The next recipe's runs were the default's from the switch until 2026-12-19, when the default's static
+and risk heads were narrowed; they are archived in ../wide_heads_recipe/runs. The recipe before it,
 called "current" below as when this was written, is archived in ../blind_recipe/runs.
 For every variant with runs in both: DS per
 seed under each recipe, and the paired per-route difference next - current (drif.report.paired,
@@ -21,7 +22,7 @@ from drif.report import load_runs, paired, write_block  # noqa: E402
 
 
 def table() -> str:
-    nxt = load_runs(os.path.join(HERE, ".."))
+    nxt = load_runs(os.path.join(HERE, "..", "wide_heads_recipe"))
     cur = load_runs(os.path.join(HERE, "..", "blind_recipe"))
     lines = ["| row | seeds | DS current recipe | DS next recipe | paired DS next - current, per seed | pooled | routes |",
              "|---|---|---|---|---|---|---|"]

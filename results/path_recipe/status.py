@@ -2,7 +2,8 @@
 
     python results/path_recipe/status.py
 
-The runs this folder collected are the default's since the switch: they live in ../runs/.
+The runs this folder collected were the default's from the switch until 2026-12-19; they are
+archived in ../wide_heads_recipe/runs/.
 One row per run: its commit, wall time per stage (from run.json; "reused" where the stage's
 artifact existed, "--" for a stage the run does not have: a rule-based row has no training), DS.
 The sum is the measured part of the sweep: every shared artifact is built
@@ -30,7 +31,7 @@ def table(runs) -> str:
 
 
 def main():
-    text = table(load_runs(os.path.join(HERE, "..")))
+    text = table(load_runs(os.path.join(HERE, "..", "wide_heads_recipe")))
     write_block(os.path.join(HERE, "README.md"), "status", text)
     print(text)
 

@@ -1,15 +1,15 @@
 """Writes this folder's status into its README from its run folders and ``jobs.csv`` (no simulation).
 
     python results/sweep_from_nothing/status.py
-    python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads   # another sweep's folder
-    python results/sweep_from_nothing/status.py --folder F --runs results --committed results/wide_heads_recipe
-        # a sweep whose runs were moved to results/runs/, against the archive of the runs they replaced
+    python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads --runs results
+        # another sweep's folder, whose runs were promoted to results/runs/
 
 Three tables, and a fourth where runs here were made with another recipe than the committed ones:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit
   (``jobs.csv``, written by ``drive.py``): the sum of the process times is the sweep's measured
   wall time so far, imports and suite building included;
-- each run against the committed run of the same variant and seed in ``../runs/`` (``--committed``): the config
+- each run against the committed run of the same variant and seed in ``--committed``'s ``runs/`` (default
+  ``../wide_heads_recipe/runs/``, the 32-channel runs the default's tables held until 2026-12-20): the config
   hash, the checkpoint bytes (where both recorded them), the 220 route records (without their
   wall times) and DS. The committed runs were made at several commits on two CPU types (their
   ``provenance``), so where a record differs this says which commit and CPU made the committed one;
@@ -29,7 +29,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 from drif.report import RULE_ROWS, load_runs, paired_cells, sweep_projection, wall_times, write_block  # noqa: E402
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
-COMMITTED = os.path.join(HERE, "..")
+COMMITTED = os.path.join(HERE, "..", "wide_heads_recipe")
 BUDGET_H = 6.0                         # the issue's bound for the default sweep on 2 cores
 
 
@@ -119,7 +119,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--folder", default=HERE, help="the sweep's folder (drive.py --folder); its README gets the block")
     ap.add_argument("--runs", help="the folder whose runs/ holds the sweep's runs (default: --folder)")
-    ap.add_argument("--committed", default=COMMITTED, help="the folder whose runs/ the sweep is compared with (default: results/)")
+    ap.add_argument("--committed", default=COMMITTED, help="the folder whose runs/ the sweep is compared with (default: results/wide_heads_recipe)")
     a = ap.parse_args()
     folder = os.path.abspath(a.folder)
     runs = load_runs(os.path.abspath(a.runs or folder))

@@ -1,7 +1,7 @@
 """Narrow heads against wide, by scenario type: is a change confined to some scenarios (no simulation).
 
-    python results/sweep_narrow_heads/by_scenario.py
-    python results/sweep_narrow_heads/by_scenario.py --here results --committed results/wide_heads_recipe
+    python results/sweep_narrow_heads/by_scenario.py     # the narrow heads' runs in results/runs/ against
+                                                         # the wide heads' in results/wide_heads_recipe/runs/
 
 For every learned run here whose config hash differs from the committed run of the same variant
 and seed (the variants with a static or a risk head: another recipe), and every scenario type of
@@ -64,8 +64,10 @@ def table(u: dict, here: dict) -> str:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--here", default=HERE, help="the folder whose runs/ holds the narrow heads' runs")
-    ap.add_argument("--committed", default=os.path.join(HERE, ".."), help="the folder whose runs/ holds the wide heads' runs")
+    ap.add_argument("--here", default=os.path.join(HERE, ".."),
+                    help="the folder whose runs/ holds the narrow heads' runs (default: results/, where they were promoted)")
+    ap.add_argument("--committed", default=os.path.join(HERE, "..", "wide_heads_recipe"),
+                    help="the folder whose runs/ holds the wide heads' runs (default: results/wide_heads_recipe)")
     a = ap.parse_args()
     here, committed = load_runs(os.path.abspath(a.here)), load_runs(os.path.abspath(a.committed))
     text = table(units(here, committed), here)

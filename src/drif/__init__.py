@@ -17,8 +17,9 @@ Importing drif also sets MKL's conditional numerical reproducibility (``MKL_CBWR
 torch, unless the environment has a value (an empty one lifts the pin: MKL then makes its own
 choice, as it did for the archived runs made before the pin, ``results/blind_recipe/`` and the
 other archives). ``bench/pin_probe.py`` shows it changes what torch trains on both CPU types of
-this project, and every run of the default (``results/runs/``) was made with it set on the
-command line, so with the pin the default command retrains their weights on the same CPU type.
+this project, and the default's runs of before 2026-12-19 (``results/wide_heads_recipe/``) were made
+with it set on the command line, so with the pin the default command retrained their weights on the
+same CPU type.
 It must be set before torch loads MKL; ``drif.run.check_kernel_pins`` refuses a run in a
 process that imported torch before drif without a value in the environment.
 

@@ -146,22 +146,34 @@ def _differing(a: dict, b: dict) -> list[str]:
     return [k for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]
 
 
-def config_diff(saved: dict, cfg: DictConfig) -> list[str]:
+def config_diff(saved: dict, cfg: DictConfig) -> dict:
     """The keys a finished run's saved config (its ``config.yaml``) and ``cfg`` disagree on, as
-    ``key: run <old>, now <new>``. ``name`` is left out with the run-control keys: it only says
-    which folder a run lives in, so a run copied to another variant's folder with the same
-    settings is that variant's run."""
+    ``key -> (the run's value, the composed value)``. ``name`` is left out with the run-control
+    keys: it only says which folder a run lives in, so a run copied to another variant's folder
+    with the same settings is that variant's run."""
     drop = RUN_CONTROL + ("name",)
     a = _flat(_results_relevant(saved, drop))
     b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
-    return [f"{k}: run {_shown(a, k)}, now {_shown(b, k)}" for k in _differing(a, b)]
+    return {k: (_shown(a, k), _shown(b, k)) for k in _differing(a, b)}
 
 
 #: The keys in which the default recipe's narrow heads (conf/dense_heads/narrow.yaml) differ from
-#: every run made before 2026-12-19
+#: every run made before 2026-12-19 (results/wide_heads_recipe/ and the other archives)
 WIDTHS = ("model.heads.risk.hidden", "model.heads.static.hidden")
 #: The dense_heads option (conf/dense_heads/) that gives a width, as ``_shown`` writes it
 DENSE_HEADS = {"<absent: 32>": "wide", 16: "narrow"}
+
+
+def dense_heads_option(diff: dict) -> str | None:
+    """The ``dense_heads=`` option that composes the other side's settings, when ``diff`` (``key ->
+    (theirs, composed)``) is the static and risk heads' widths alone; else None."""
+    theirs = {t for t, _ in diff.values()} if diff and set(diff) <= set(WIDTHS) else set()
+    return DENSE_HEADS.get(next(iter(theirs))) if len(theirs) == 1 else None
+
+
+def _listed(diff: dict, theirs: str, limit: int = 3) -> str:
+    lines = [f"{k}: {theirs} {t}, composed {c}" for k, (t, c) in diff.items()]
+    return "; ".join(lines[:limit]) + (f" (+{len(lines) - limit} more)" if len(lines) > limit else "")
 
 
 EVAL_VERSION = 1
@@ -314,13 +326,10 @@ def run(cfg: DictConfig) -> dict:
     if cfg.agent.kind == "drif" and cfg.agent.checkpoint:
         diff = checkpoint_mismatch(cfg, cfg.agent.checkpoint)
         if diff:
-            theirs = {c for c, _ in diff.values()} if set(diff) <= set(WIDTHS) else set()   # widths: hashable
-            group = DENSE_HEADS.get(next(iter(theirs))) if len(theirs) == 1 else None
-            hint = f" (here: dense_heads={group})" if group else ""
-            lines = [f"{k}: checkpoint {c}, composed {m}" for k, (c, m) in diff.items()]
+            option = dense_heads_option(diff)
             raise ConfigError(f"agent.checkpoint {cfg.agent.checkpoint} was built otherwise than the config composes "
-                              f"({'; '.join(lines[:3])}{f' (+{len(lines) - 3} more)' if len(lines) > 3 else ''}); "
-                              f"compose the checkpoint's settings{hint} so that the run records the model it evaluates")
+                              f"({_listed(diff, 'checkpoint')}); compose the checkpoint's settings"
+                              f"{f' (here: dense_heads={option})' if option else ''} so that the run records the model it evaluates")
     out = os.path.join(cfg.paths.results, "runs", cfg.name, f"seed_{cfg.seed}")
     summary_path = os.path.join(out, "run.json")
     if os.path.exists(summary_path) and not cfg.force:
@@ -332,14 +341,12 @@ def run(cfg: DictConfig) -> dict:
         else:
             old, new = summary["provenance"]["config_hash"], config_hash(cfg)
             legacy = config_hash(cfg, drop=RUN_CONTROL[:-1])   # runs hashed before paths were left out
-            diff = [] if old in (new, legacy) else [f"config hash: run {old}, now {new}"]
+            diff = {} if old in (new, legacy) else {"config hash": (old, new)}
         if diff:
-            more = f" (+{len(diff) - 3} more)" if len(diff) > 3 else ""
-            wide = all(d.split(":")[0] in WIDTHS for d in diff)
-            hint = ("; it has the 32-channel static and risk heads of the runs made before 2026-12-19, "
-                    "which dense_heads=wide gives" if wide else "")
-            raise ConfigError(f"{out} holds a finished run made with another config ({'; '.join(diff[:3])}{more}{hint}); "
-                              "force=true replaces it, or pick another name= / paths.results= to keep both")
+            option = dense_heads_option(diff)
+            raise ConfigError(f"{out} holds a finished run made with another config ({_listed(diff, 'run')}); "
+                              + (f"dense_heads={option} finds it, " if option else "")
+                              + "force=true replaces it, or pick another name= / paths.results= to keep both")
         print(f"[drif] {cfg.name} seed {cfg.seed}: finished run found at {out}; skipping (force=true reruns)")
         return summary["metrics"]
     sha = git_sha()                          # read now: the code this run starts with, not what it ends beside

@@ -3,8 +3,8 @@ seed: 1
 force: false
 progress: false
 paths:
-  results: results/staging
-  cache: cache
+  results: results/sweep_narrow_heads
+  cache: cache/sweep_narrow_heads
 scale:
   name: default
   eval_routes: 220
@@ -51,11 +51,11 @@ model:
       hidden: 32
     static:
       classes: 5
-      hidden: 32
+      hidden: 16
     risk:
       supervision: relative
       gamma: 1.0
-      hidden: 32
+      hidden: 16
     plan:
       n_waypoints: 8
       decoder: mlp

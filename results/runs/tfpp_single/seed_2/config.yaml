@@ -3,8 +3,8 @@ seed: 2
 force: false
 progress: false
 paths:
-  results: results/staging
-  cache: cache
+  results: results/sweep_narrow_heads
+  cache: cache/sweep_narrow_heads
 scale:
   name: default
   eval_routes: 220
