@@ -5,7 +5,10 @@
     python results/sweep_from_nothing/drive.py --folder results/sweep_narrow_heads   # another sweep
 
 ``--folder`` (default: this one) holds the sweep's runs, logs and ``jobs.csv``; its cache is
-``cache/<the folder's name>``.
+``cache/<the folder's name>`` unless ``--cache`` names another. ``--ablations`` and ``--seeds``
+run a part of the sweep or more seeds (``--by-seed``: seeds outer, so each seed's variants are
+made together), e.g. ``--folder results/more_seeds --cache cache/sweep_narrow_heads --ablations
+drif,tfpp --seeds 3,4,5 --by-seed``.
 
 Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/<folder name>
 paths.results=<folder> progress=false``: the sweep's own cache, so nothing built before is
@@ -46,10 +49,15 @@ def cpu_name() -> str:
     return platform.processor() or "unknown"
 
 
-def jobs() -> list[tuple[str, int]]:
-    """Hydra's order: the ablation glob (its options sorted) outer, the seeds inner."""
-    names = sorted(os.path.splitext(os.path.basename(p))[0] for p in glob.glob(os.path.join(ROOT, "conf", "ablation", "*.yaml")))
-    return [(n, s) for n in names for s in SEEDS]
+def jobs(names=None, seeds=SEEDS, by_seed: bool = False) -> list[tuple[str, int]]:
+    """Hydra's order: the ablation glob (its options sorted) outer, the seeds inner (``by_seed``:
+    the other way round). ``names``: a part of the glob (default: all of it)."""
+    every = sorted(os.path.splitext(os.path.basename(p))[0] for p in glob.glob(os.path.join(ROOT, "conf", "ablation", "*.yaml")))
+    unknown = sorted(set(names or ()) - set(every))
+    if unknown:
+        sys.exit(f"--ablations: no conf/ablation/{unknown[0]}.yaml; the variants are {', '.join(every)}")
+    names = [n for n in every if names is None or n in names]
+    return [(n, s) for s in seeds for n in names] if by_seed else [(n, s) for n in names for s in seeds]
 
 
 def finished(folder: str, name: str, seed: int) -> bool:
@@ -60,10 +68,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--stop-at", help="HH:MM UTC today: start no run after it")
     ap.add_argument("--folder", default=HERE, help="the sweep's folder (runs, logs, jobs.csv); its cache is cache/<its name>")
+    ap.add_argument("--cache", help="the cache to use instead of cache/<the folder's name>")
+    ap.add_argument("--ablations", help="comma-separated variants (default: every conf/ablation/*.yaml)")
+    ap.add_argument("--seeds", default=",".join(map(str, SEEDS)), help="comma-separated seeds (default: 0,1,2)")
+    ap.add_argument("--by-seed", action="store_true", help="seeds outer: each seed's variants one after another")
     a = ap.parse_args()
     folder = os.path.abspath(a.folder)
     results = os.path.relpath(folder, ROOT)
-    cache = os.path.join("cache", os.path.basename(folder))
+    cache = a.cache or os.path.join("cache", os.path.basename(folder))
+    todo = jobs(a.ablations.split(",") if a.ablations else None, [int(x) for x in a.seeds.split(",")], a.by_seed)
     deadline = None
     if a.stop_at:
         h, m = (int(x) for x in a.stop_at.split(":"))
@@ -72,7 +85,7 @@ def main():
     os.makedirs(os.path.join(folder, "logs"), exist_ok=True)
     table = os.path.join(folder, "jobs.csv")
     fields = ["name", "seed", "start_utc", "end_utc", "process_s", "rc", "cpu", "pythonpath"]
-    for name, seed in jobs():
+    for name, seed in todo:
         if finished(folder, name, seed):
             print(f"{name} seed {seed}: finished, skipped", flush=True)
             continue
