@@ -1,0 +1,94 @@
+"""Table I's headline comparison at six seeds: multi-frame DRiF against multi-frame TF++ (no simulation).
+
+    python results/more_seeds/compare.py      # prints the tables and writes them into README.md
+
+Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3-5 are
+this folder's (runs/<name>/seed_<s>), made with the same command and commit on the same machine
+type. For each pair of rows: DS per seed, and the paired per-route differences (drif.report's
+``route_differences`` and ``paired_stats``, as the claims checks compute them) over seeds 0-2, 3-5
+and all of them, with the per-seed mean differences and their standard deviation. The seed-spread
+table of the default's report predicted, from seeds 0-2, how many seeds would resolve the paper's
+gap; this measures it.
+"""
+import os
+import sys
+
+import numpy as np
+from omegaconf import OmegaConf
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from drif.report import LOWER_IS_BETTER, load_runs, paired_stats, route_differences, write_block  # noqa: E402
+
+PAIRS = (("drif", "tfpp"),)                       # (better, worse): Table I's headline claim
+METRICS = ("DS", "SR", "CRoute")
+
+
+def paper_gap(better: str, worse: str, metric: str) -> float:
+    """The paper's better - worse on ``metric``, from ablations/table1.yaml (what the report reads)."""
+    t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
+    col = list(t1.columns).index(metric)
+    gap = t1.rows[better].paper[col] - t1.rows[worse].paper[col]
+    return -gap if metric in LOWER_IS_BETTER else gap
+
+
+def merged() -> dict:
+    runs, more = load_runs(os.path.join(HERE, "..")), load_runs(HERE)
+    out = {}
+    for name in set(more) | {n for p in PAIRS for n in p}:
+        seeds = dict(runs.get(name, {}))
+        clash = set(seeds) & set(more.get(name, {}))
+        if clash:
+            sys.exit(f"{name} seed {min(clash)} is in both ../runs/ and runs/ here; keep one")
+        seeds.update(more.get(name, {}))
+        out[name] = seeds
+    return out
+
+
+def per_seed_table(runs: dict) -> str:
+    names = sorted({n for p in PAIRS for n in p})
+    seeds = sorted(set().union(*(runs[n] for n in names)))
+    lines = ["| row | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | std |",
+             "|---|" + "---|" * (len(seeds) + 2)]
+    for n in names:
+        ds = [runs[n][s]["metrics"]["DS"] if s in runs[n] else None for s in seeds]
+        have = [d for d in ds if d is not None]
+        std = f"{np.std(have, ddof=1):.2f}" if len(have) > 1 else "--"
+        lines.append(f"| `{n}` | " + " | ".join("--" if d is None else f"{d:.2f}" for d in ds)
+                     + f" | {np.mean(have):.2f} | {std} |")
+    return "\n".join(lines)
+
+
+def pair_table(runs: dict) -> str:
+    lines = ["| pair | metric | seeds | per-seed mean differences | sd | paired, pooled | paper | paper's gap inside ours? | resolved? |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for better, worse in PAIRS:
+        have = sorted(set(runs[better]) & set(runs[worse]))
+        parts = [p for p in ([s for s in have if s <= 2], [s for s in have if s > 2], have) if p]
+        for metric in METRICS:
+            gap = paper_gap(better, worse, metric)
+            for part in dict.fromkeys(tuple(p) for p in parts):
+                sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
+                diffs, per_seed = route_differences(sub, better, worse, metric)
+                m, ci, _, n = paired_stats(diffs, per_seed)
+                sd = f"{np.std(per_seed, ddof=1):.2f}" if n > 1 else "--"
+                paper, inside = f"{gap:+.2f}", "yes" if abs(m - gap) <= ci else "no"
+                lines.append(f"| `{better}` − `{worse}` | {metric} | {','.join(map(str, part))} | "
+                             + ", ".join(f"{d:+.2f}" for d in per_seed)
+                             + f" | {sd} | {m:+.2f} ± {ci:.2f} | {paper} | {inside} | {'yes' if abs(m) > ci else 'no'} |")
+    return "\n".join(lines)
+
+
+def main():
+    runs = merged()
+    readme = os.path.join(HERE, "README.md")
+    for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs))):
+        if not write_block(readme, block, text):
+            sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
+        print(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
