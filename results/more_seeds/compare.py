@@ -26,9 +26,8 @@ PAIRS = (("drif", "tfpp"),)                       # (better, worse): Table I's h
 METRICS = ("DS", "SR", "CRoute")
 
 
-def paper_gap(better: str, worse: str, metric: str) -> float:
-    """The paper's better - worse on ``metric``, from ablations/table1.yaml (what the report reads)."""
-    t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
+def paper_gap(t1, better: str, worse: str, metric: str) -> float:
+    """The paper's better - worse on ``metric``, from ``t1``: ablations/table1.yaml (what the report reads)."""
     col = list(t1.columns).index(metric)
     gap = t1.rows[better].paper[col] - t1.rows[worse].paper[col]
     return -gap if metric in LOWER_IS_BETTER else gap
@@ -64,11 +63,12 @@ def per_seed_table(runs: dict) -> str:
 def pair_table(runs: dict) -> str:
     lines = ["| pair | metric | seeds | per-seed mean differences | sd | paired, pooled | paper | paper's gap inside ours? | resolved? |",
              "|---|---|---|---|---|---|---|---|---|"]
+    t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
         have = sorted(set(runs[better]) & set(runs[worse]))
         parts = [p for p in ([s for s in have if s <= 2], [s for s in have if s > 2], have) if p]
         for metric in METRICS:
-            gap = paper_gap(better, worse, metric)
+            gap = paper_gap(t1, better, worse, metric)
             for part in dict.fromkeys(tuple(p) for p in parts):
                 sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
                 diffs, per_seed = route_differences(sub, better, worse, metric)

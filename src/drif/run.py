@@ -7,7 +7,6 @@ skipped unless ``force=true``, so re-issuing a crashed sweep resumes it.
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import os
@@ -215,7 +214,7 @@ def checkpoint_mismatch(cfg: DictConfig, path: str) -> dict:
     with open(os.path.join(os.path.dirname(path), "config.json")) as f:
         meta = json.load(f)["config"]
     c = OmegaConf.to_container(cfg, resolve=True)
-    m = without_absent({"model": copy.deepcopy(c["model"])})["model"]
+    m = without_absent({"model": c["model"]})["model"]          # c is this call's own container
     def pick(d):
         return {"model.encoder": d["encoder"], "model.heads": {k: v for k, v in d["heads"].items() if v is not None},
                 "model.blind": sorted(d["blind"]) if d.get("blind") else None, "model.dense_stride": d.get("dense_stride"),
