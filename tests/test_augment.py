@@ -91,6 +91,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c["data"].pop("perturb")
     c["agent"].pop("checkpoint")
     c["agent"].pop("creep")
+    c["agent"].pop("smooth")
     c["model"].pop("blind")
     c["model"].pop("dense_stride")
     c["scale"].pop("dense_stride")

@@ -97,6 +97,15 @@ def test_the_default_commands_find_every_committed_run():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
+def test_the_comfort_limits_compose_typed_and_key_the_run_only_when_set():
+    from drif.run import config_hash
+    on, off = _compose("+ablation=drif", "+smooth=bounds"), _compose("+ablation=drif")
+    assert off.agent.smooth is None and on.agent.smooth.jerk_max == 4.0 and on.agent.smooth.brake_bypass == -4.0
+    assert config_hash(on) != config_hash(off) == config_hash(_compose("+ablation=drif", "agent.smooth=null"))
+    with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
+        _compose("+ablation=drif", "+smooth=bounds", "agent.smooth.jerk=1")
+
+
 @pytest.mark.parametrize("bad", ["bench.sed=3", "foo=1", "seed=abc", "scale=huge", "bench.workers=many"])
 def test_typos_fail_when_composed(bad):
     with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):

@@ -12,6 +12,7 @@ from hydra.core.config_store import ConfigStore
 
 from drif.augment import AugmentConfig
 from drif.collect import PerturbConfig
+from drif.control import SmoothConfig
 from drif.dataset import WAYPOINT_DT, PathConfig
 from drif.sensor import GridConfig
 
@@ -150,6 +151,7 @@ class AgentConfig:
     kind: str = "drif"                # one of AGENTS
     checkpoint: Optional[str] = None  # learned agents: evaluate this stage-2 final.pt instead of training one
     creep: Optional[CreepConfig] = None   # learned agents: +creep=tfpp
+    smooth: Optional[SmoothConfig] = None  # learned agents: comfort limits on the speed control, +smooth=bounds
 
 
 @dataclass
@@ -170,7 +172,8 @@ class DrifConfig:
 #: Keys added after runs were committed -> the value that means "as before": at that value they
 #: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
 #: made before it.
-ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "model.blind": None,
+ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "agent.smooth": None,
+             "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
              "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5}

@@ -5,6 +5,10 @@ them (TF++: a path spaced in metres stays long while the ego stands or creeps, w
 waypoints bunch at the ego and pure pursuit aims a metre away, or not at all). Longitudinal: PI
 control of speed, with a full-brake mode near standstill. Expert and learned agents drive
 through this same controller, so they are judged by the same actuation (TF++ style).
+
+``SmoothConfig`` (``agent.smooth``, ``+smooth=bounds``; off by default) adds comfort limits to the
+longitudinal command of a learned agent: the acceleration is capped and may change by at most a
+jerk bound per second, except that a brake harder than ``brake_bypass`` is applied at once.
 """
 from __future__ import annotations
 
@@ -28,14 +32,34 @@ class ControllerConfig:
     stop_speed: float = 0.3
 
 
+@dataclass
+class SmoothConfig:
+    """Comfort limits on the longitudinal command (``Controller(smooth=...)``)."""
+    jerk_max: float = 4.0            # m/s^3: the acceleration command moves at most jerk_max * dt a tick
+    accel_max: float = 2.4           # m/s^2: cap on the acceleration command
+    brake_bypass: float = -4.0       # m/s^2: a harder brake than this is applied at once (no jerk limit)
+
+
 class Controller:
-    def __init__(self, cfg: ControllerConfig | None = None, dt: float = 0.1):
+    def __init__(self, cfg: ControllerConfig | None = None, dt: float = 0.1, smooth: SmoothConfig | dict | None = None):
         self.cfg = cfg or ControllerConfig()
         self.dt = dt
-        self.integral = 0.0
+        self.smooth = SmoothConfig(**smooth) if isinstance(smooth, dict) else smooth
+        self.reset()
 
     def reset(self) -> None:
         self.integral = 0.0
+        self.acc = 0.0               # the last acceleration command (the jerk limit's state)
+
+    def _smoothed(self, acc: float, speed: float) -> float:
+        s = self.smooth
+        acc = min(acc, s.accel_max)
+        if acc > s.brake_bypass:
+            prev = self.acc if speed > 0.05 else max(self.acc, 0.0)   # standing: no deceleration to ramp out of
+            step = s.jerk_max * self.dt
+            acc = float(np.clip(acc, prev - step, prev + step))
+        self.acc = acc
+        return acc
 
     @staticmethod
     def speed_from_waypoints(wp: np.ndarray) -> float:
@@ -55,6 +79,8 @@ class Controller:
             self.integral = float(np.clip(self.integral + err * self.dt, -2.0, 2.0))
             acc = c.kp * err + c.ki * self.integral
         acc = float(np.clip(acc, c.a_min, c.a_max))
+        if self.smooth is not None:
+            acc = self._smoothed(acc, speed)
         # lateral: aim point at the look-ahead distance along the polyline
         ld = max(c.lookahead_min, c.lookahead_gain * speed)
         poly = np.vstack([[0.0, 0.0], wp if path is None else np.asarray(path, float).reshape(-1, 2)])

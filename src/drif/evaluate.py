@@ -33,7 +33,7 @@ def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = 
         agent = make_agent()
         env = DrifEnv(config={"route": route, "sensor": getattr(agent, "sensor", None)})
         agent.reset(route)
-        ctl = Controller()
+        ctl = Controller(smooth=getattr(agent, "smooth", None))   # the agent's comfort limits, if it has any
         obs = env.initial_obs
         done = False
         while not done:

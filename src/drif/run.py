@@ -180,7 +180,7 @@ EVAL_VERSION = 1
 
 def eval_key(routes: list[dict], kind: str, ckpt: str | None, options: dict | None = None) -> str:
     """Content address of a closed-loop evaluation: the suite, the agent kind, its options (the
-    creep controller; absent options leave the key as it was) and, for a learned agent, the
+    creep controller, the comfort limits; absent options leave the key as it was) and, for a learned agent, the
     bytes of its checkpoint. Rule-based agents do not depend on ``seed``, so their seed-1 and
     seed-2 rows reuse the seed-0 evaluation."""
     what = {"v": EVAL_VERSION, "kind": kind, "routes": routes}
@@ -363,14 +363,16 @@ def run(cfg: DictConfig) -> dict:
             shutil.rmtree(os.path.join(out, "checkpoints"))
         train_info = checkpoint_info(cfg.agent.checkpoint) if cfg.agent.checkpoint else prepare(cfg, out, cfg.progress)
         wall.update(train_info["wall_time_s"])
-        creep = OmegaConf.to_container(cfg.agent.creep, resolve=True) if cfg.agent.creep is not None else None
-        make_agent = AgentFromCheckpoint(train_info["ckpt"], creep)
+        creep, smooth = (None if node is None else OmegaConf.to_container(node, resolve=True)
+                         for node in (cfg.agent.creep, cfg.agent.smooth))
+        make_agent = AgentFromCheckpoint(train_info["ckpt"], creep, smooth)
     else:
         make_agent = agent_factory(cfg.agent.kind)
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
-    options = {"creep": make_agent.creep} if train_info is not None and make_agent.creep else None
+    options = None if train_info is None else {k: v for k, v in (("creep", make_agent.creep),
+                                                                 ("smooth", make_agent.smooth)) if v} or None
     ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"], options)
     edir = os.path.join(cfg.paths.cache, "eval", ekey)
     logs_path = os.path.join(edir, "logs.json")

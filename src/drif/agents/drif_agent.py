@@ -57,7 +57,8 @@ class Creep:
 class DRiFAgent(Agent):
     name, privileged = "drif", False
 
-    def __init__(self, ckpt: str, device: str = "cpu", outputs=("plan",), creep: dict | None = None):
+    def __init__(self, ckpt: str, device: str = "cpu", outputs=("plan",), creep: dict | None = None,
+                 smooth: dict | None = None):
         if not os.path.exists(ckpt):
             raise FileNotFoundError(f"checkpoint {ckpt} not found; train it first (python -m drif.run +ablation=drif)")
         from drif.model import DRiFModel
@@ -74,6 +75,7 @@ class DRiFAgent(Agent):
         self.sensor = {"grid": GridConfig(**meta["grid"]), "sensor": SensorConfig(frames=meta["frames"]),
                        "stride": meta["stride"], "seed": meta.get("seed", 0)}
         self.creep = None if creep is None else Creep(creep, self.sensor["grid"], meta["frames"])
+        self.smooth = smooth               # the controller's comfort limits (drif.control.SmoothConfig), or None
 
     def reset(self, route) -> None:
         if self.creep is not None:
@@ -94,9 +96,9 @@ class DRiFAgent(Agent):
 class AgentFromCheckpoint:
     """Picklable factory (worker processes build their own agent)."""
 
-    def __init__(self, ckpt: str, creep: dict | None = None):
-        self.ckpt, self.creep = ckpt, creep
+    def __init__(self, ckpt: str, creep: dict | None = None, smooth: dict | None = None):
+        self.ckpt, self.creep, self.smooth = ckpt, creep, smooth
 
     def __call__(self):
         torch.set_num_threads(1)
-        return DRiFAgent(self.ckpt, creep=self.creep)
+        return DRiFAgent(self.ckpt, creep=self.creep, smooth=self.smooth)
