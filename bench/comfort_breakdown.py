@@ -9,7 +9,10 @@ in the metric).
 
 ``--run`` reads the run's evaluation logs from ``cache/eval/<key>/logs.json`` (not committed:
 the run must have been evaluated in this checkout); ``--routes`` takes every k-th route of the
-suite. Prints one line per bound: % of segments outside it.
+suite. Prints one line per bound: % of segments outside it, then what the segments outside the
+longitudinal-jerk bound hold, each counted under the first that applies: a hard brake (an
+applied deceleration over 4 m/s^2, the comfort limits' bypass), a standstill, a collision within
+0.5 s, or none of these (the control itself).
 """
 import argparse
 import json
@@ -36,6 +39,33 @@ def report(traces: list[dict], label: str) -> None:
     print(f"  {100 * (1 - ok.all(axis=1).mean()):5.1f} % outside any (the metric's failures)")
 
 
+def jerk_causes(logs: list[dict], label: str) -> None:
+    """What each segment outside the longitudinal-jerk bound holds (route_comfort's segments:
+    20 samples from the start, the last partial one dropped)."""
+    jerk = S.COMFORT_CHECKS.index("lon jerk")
+    causes = dict.fromkeys(("hard brake", "standstill", "collision", "none of these"), 0)
+    for lg in logs:
+        tr = lg["trace"]
+        segs = S.route_comfort_segments(tr) or []
+        v, t = np.asarray(tr["speed"], float), np.asarray(tr["t"], float)
+        acc = np.concatenate([[0.0], np.diff(v) / np.maximum(np.diff(t), 1e-9)])    # the applied acceleration
+        hits = [e["t"] for e in lg["events"] if "collision" in e["type"]]
+        for k, seg in enumerate(segs):
+            if seg[jerk]:
+                continue
+            sl = slice(k * S.COMFORT_SEGMENT, (k + 1) * S.COMFORT_SEGMENT)
+            if acc[sl].min() < -4.0:
+                causes["hard brake"] += 1
+            elif v[sl].min() < 0.1:
+                causes["standstill"] += 1
+            elif any(t[sl][0] - 0.5 <= h <= t[sl][-1] + 0.5 for h in hits):
+                causes["collision"] += 1
+            else:
+                causes["none of these"] += 1
+    n = sum(causes.values())
+    print(f"{label}: {n} segments outside the lon jerk bound hold " + ", ".join(f"{c}: {k}" for c, k in causes.items()))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--run", help="a run folder whose evaluation is in cache/eval/")
@@ -53,7 +83,9 @@ def main():
         with open(path) as f:
             logs = json.load(f)
         every = max(1, len(logs) // a.routes)
-        report([lg["trace"] for lg in logs[::every][: a.routes]], a.run)
+        logs = logs[::every][: a.routes]
+        report([lg["trace"] for lg in logs], a.run)
+        jerk_causes(logs, a.run)
     if a.expert:
         from drif.agents.expert import Expert
         from drif.evaluate import evaluate
@@ -62,6 +94,7 @@ def main():
         routes = suite[:: max(1, len(suite) // a.routes)][: a.routes]
         logs = evaluate(routes, Expert, workers=2, progress=False)
         report([lg["trace"] for lg in logs], "expert")
+        jerk_causes(logs, "expert")
 
 
 if __name__ == "__main__":

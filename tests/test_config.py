@@ -97,11 +97,39 @@ def test_the_default_commands_find_every_committed_run():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
+COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
+COMFORT_COMMANDS = {"smooth": ("+smooth=bounds",), "comfort": ("+smooth=comfort",), "val_off": (),
+                    "val_bounds": ("+smooth=bounds",),
+                    "val_margin": ("+smooth=bounds", "agent.smooth.jerk_max=3.0", "agent.smooth.accel_max=2.0"),
+                    "val_margin_rise": ("+smooth=bounds", "agent.smooth.jerk_max=3.0", "agent.smooth.accel_max=2.0",
+                                        "agent.smooth.rise_tau=0.5"),
+                    "val_margin_rise_steer": ("+smooth=comfort",)}
+
+
+@pytest.mark.skipif(not COMFORT, reason="no comfort runs in this checkout")
+def test_the_comfort_commands_find_every_committed_comfort_run():
+    """Each run of results/comfort/ is what its README's command composes today (the validation's
+    last candidate is the comfort preset), so the commands find them and skip."""
+    from drif.run import config_diff
+    assert len(COMFORT) == 3 + 6 + 10                          # bounds: drif 0-2; comfort: drif, tfpp 0-2; 5 candidates x 2
+    for saved in COMFORT:
+        name, seed, made = _made(saved)
+        row, _, preset = name.partition("_") if not name.startswith("val_") else ("drif", "", name)
+        ck = f"results/runs/{row}/seed_{seed}/checkpoints/final.pt"
+        suite = ("bench.seed=7", "bench.n_routes=44") if name.startswith("val_") else ()
+        composed = _compose(f"+ablation={row}", f"seed={seed}", f"agent.checkpoint={ck}", f"name={name}",
+                            *COMFORT_COMMANDS[preset], *suite)
+        assert config_diff(made, composed) == {}, saved
+
+
 def test_the_comfort_limits_compose_typed_and_key_the_run_only_when_set():
     from drif.run import config_hash
     on, off = _compose("+ablation=drif", "+smooth=bounds"), _compose("+ablation=drif")
     assert off.agent.smooth is None and on.agent.smooth.jerk_max == 4.0 and on.agent.smooth.brake_bypass == -4.0
     assert config_hash(on) != config_hash(off) == config_hash(_compose("+ablation=drif", "agent.smooth=null"))
+    # the low-passes came after the first runs with the limits: at 0 (off) they key nothing, as before
+    assert config_hash(_compose("+ablation=drif", "+smooth=bounds", "agent.smooth.rise_tau=0.0")) == config_hash(on)
+    assert config_hash(_compose("+ablation=drif", "+smooth=bounds", "agent.smooth.rise_tau=0.5")) != config_hash(on)
     with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
         _compose("+ablation=drif", "+smooth=bounds", "agent.smooth.jerk=1")
 

@@ -1,7 +1,8 @@
-"""The opt-in comfort limits on the speed control (agent.smooth, +smooth=bounds): the acceleration
-command is capped and jerk-limited, a hard brake bypasses the limit, a standing ego ramps up
-from zero, the limits hold in closed loop, and absent they change nothing (not the controller,
-not a config hash, not an evaluation key)."""
+"""The opt-in comfort limits on a learned agent's control (agent.smooth, +smooth=<preset>): the
+acceleration command is capped and jerk-limited, a hard brake bypasses the limit, a standing ego
+ramps up from zero, a rising target speed and the steering are low-passed when asked, the limits
+hold in closed loop, and absent they change nothing (not the controller, not a config hash, not
+an evaluation key)."""
 import numpy as np
 
 from drif.agents.expert import Expert
@@ -43,6 +44,30 @@ def test_a_standing_ego_starts_from_zero_not_from_its_last_brake():
         c(WP, 0.0, 0.0)                               # standing: the controller holds a -2 brake
     assert c.acc < 0
     assert np.isclose(_acc(c(WP, 0.0, 5.0)), 0.4, atol=1e-5)         # first tick of the start
+
+
+def test_a_rising_target_speed_is_low_passed_and_a_falling_one_passes_at_once():
+    c = Controller(smooth={**BOUNDS, "rise_tau": 0.5})
+    c(WP, 10.0, 10.0)
+    assert c.v_t == 10.0                              # the first target passes as it is
+    c(WP, 10.0, 16.0)
+    assert np.isclose(c.v_t, 10.0 + 6.0 / 6.0)        # alpha = dt / (tau + dt) = 1/6
+    c(WP, 10.0, 16.0)
+    assert np.isclose(c.v_t, 11.0 + 5.0 / 6.0)
+    c(WP, 10.0, 4.0)
+    assert c.v_t == 4.0                               # a drop: at once, so no brake comes later
+    c.reset()
+    assert c.v_t is None
+
+
+def test_the_steering_is_low_passed_when_asked():
+    turn = np.stack([np.arange(1, 9) * 2.0, np.arange(1, 9) * 0.8], 1)    # a path bending right
+    raw, lp = Controller(), Controller(smooth={**BOUNDS, "steer_tau": 0.2})
+    want = float(raw(turn, 8.0, 8.0)[1])
+    got = [float(lp(turn, 8.0, 8.0)[1]) for _ in range(30)]
+    assert np.isclose(got[0], want / 3.0, atol=1e-6)  # alpha = 0.1 / 0.3
+    assert np.all(np.diff(got) > 0) and np.isclose(got[-1], want, atol=1e-4)
+    assert float(Controller(smooth=BOUNDS)(turn, 8.0, 8.0)[1]) == want   # steer_tau 0: untouched
 
 
 def test_absent_limits_change_no_command_and_no_key():

@@ -173,6 +173,7 @@ class DrifConfig:
 #: hash as if they did not exist, so adding one does not invalidate the runs (and checkpoints)
 #: made before it.
 ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": None, "agent.creep": None, "agent.smooth": None,
+             "agent.smooth.rise_tau": 0.0, "agent.smooth.steer_tau": 0.0,
              "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,

@@ -6,9 +6,11 @@ waypoints bunch at the ego and pure pursuit aims a metre away, or not at all). L
 control of speed, with a full-brake mode near standstill. Expert and learned agents drive
 through this same controller, so they are judged by the same actuation (TF++ style).
 
-``SmoothConfig`` (``agent.smooth``, ``+smooth=bounds``; off by default) adds comfort limits to the
-longitudinal command of a learned agent: the acceleration is capped and may change by at most a
-jerk bound per second, except that a brake harder than ``brake_bypass`` is applied at once.
+``SmoothConfig`` (``agent.smooth``, ``+smooth=<preset>``; off by default) adds comfort limits to a
+learned agent's control: the acceleration is capped and may change by at most a jerk bound per
+second, except that a brake harder than ``brake_bypass`` is applied at once; optionally a rise of
+the target speed is low-passed (a drop passes at once, so it never brakes later) and so is the
+steering.
 """
 from __future__ import annotations
 
@@ -38,6 +40,9 @@ class SmoothConfig:
     jerk_max: float = 4.0            # m/s^3: the acceleration command moves at most jerk_max * dt a tick
     accel_max: float = 2.4           # m/s^2: cap on the acceleration command
     brake_bypass: float = -4.0       # m/s^2: a harder brake than this is applied at once (no jerk limit)
+    rise_tau: float = 0.0            # s: a rising target speed passes a first-order low-pass of this time
+                                     # constant, a falling one passes at once (0: off)
+    steer_tau: float = 0.0           # s: the steering command's first-order low-pass (0: off)
 
 
 class Controller:
@@ -50,6 +55,23 @@ class Controller:
     def reset(self) -> None:
         self.integral = 0.0
         self.acc = 0.0               # the last acceleration command (the jerk limit's state)
+        self.v_t = None              # the low-passed target speed (rise_tau's state)
+        self.steer = 0.0             # the low-passed steering (steer_tau's state)
+
+    def _target(self, v_t: float) -> float:
+        tau = self.smooth.rise_tau
+        if tau > 0:
+            prev = v_t if self.v_t is None else self.v_t
+            v_t = v_t if v_t <= prev else prev + self.dt / (tau + self.dt) * (v_t - prev)
+            self.v_t = v_t
+        return v_t
+
+    def _steered(self, steer: float) -> float:
+        tau = self.smooth.steer_tau
+        if tau > 0:
+            steer = self.steer + self.dt / (tau + self.dt) * (steer - self.steer)
+            self.steer = steer
+        return steer
 
     def _smoothed(self, acc: float, speed: float) -> float:
         s = self.smooth
@@ -70,6 +92,8 @@ class Controller:
         c = self.cfg
         wp = np.asarray(waypoints, float).reshape(-1, 2)
         v_t = self.speed_from_waypoints(wp) if target_speed is None else float(target_speed)
+        if self.smooth is not None:
+            v_t = self._target(v_t)
         # longitudinal
         err = v_t - speed
         if v_t < c.stop_speed and speed < 2.0:
@@ -95,6 +119,8 @@ class Controller:
             alpha = np.arctan2(y, x)
             d = max(np.hypot(x, y), 1e-3)
             steer = float(np.arctan2(2.0 * c.wheelbase * np.sin(alpha), d))
+        if self.smooth is not None:
+            steer = self._steered(steer)
         steer = float(np.clip(steer, -c.steer_max, c.steer_max))
         # to highway-env ContinuousAction in [-1, 1] (acceleration_range [a_min, a_max])
         a_n = 2.0 * (acc - c.a_min) / (c.a_max - c.a_min) - 1.0

@@ -363,9 +363,9 @@ def run(cfg: DictConfig) -> dict:
             shutil.rmtree(os.path.join(out, "checkpoints"))
         train_info = checkpoint_info(cfg.agent.checkpoint) if cfg.agent.checkpoint else prepare(cfg, out, cfg.progress)
         wall.update(train_info["wall_time_s"])
-        creep, smooth = (None if node is None else OmegaConf.to_container(node, resolve=True)
-                         for node in (cfg.agent.creep, cfg.agent.smooth))
-        make_agent = AgentFromCheckpoint(train_info["ckpt"], creep, smooth)
+        from drif.config import without_absent      # options at their "as before" value key nothing
+        agent = without_absent({"agent": OmegaConf.to_container(cfg.agent, resolve=True)})["agent"]
+        make_agent = AgentFromCheckpoint(train_info["ckpt"], agent.get("creep"), agent.get("smooth"))
     else:
         make_agent = agent_factory(cfg.agent.kind)
     t0 = time.time()

@@ -1,0 +1,151 @@
+"""The comfort limits (+smooth=bounds) on the default's checkpoints: what they change (no simulation).
+
+    python results/comfort/compare.py      # prints the tables and writes them into README.md
+
+Each run here (runs/<row>_smooth/seed_<s>) evaluated the stage-2 checkpoint of the default's run
+../runs/<row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same
+suite, same code of the closed loop. So each pair differs by the limits alone, route by route.
+The first table lists both runs' metrics; the second the paired per-route differences smoothed
+minus committed (drif.report's ``paired_stats``, as the claims checks compute them: the per-route
+interval, widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the
+fourth Table I's headline pair, drif - tfpp, with the limits off and on.
+
+The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
+``bench.seed=7``, 44 routes, the checkpoints of drif seeds 0 and 1); the third table lists them and
+applies the rule fixed before they ran (``chosen``).
+"""
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from drif.report import LOWER_IS_BETTER, load_runs, paired_stats, per_route, route_differences, write_block  # noqa: E402
+
+ROWS = ("drif", "tfpp")
+#: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
+PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
+METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
+PAIRED = ("DS", "SR", "CRoute", "Comfort")
+
+
+def route_values(records: list, metric: str) -> dict:
+    """route_id -> the route's value of ``metric``: drif.report's per_route, plus Comfort (a route
+    too short to have a segment has none, and drops out as the metric's mean drops it)."""
+    if metric != "Comfort":
+        return per_route(records, metric)
+    return {r["route_id"]: r["drif"]["comfort"] for r in records if r["drif"].get("comfort") is not None}
+
+
+def pairs(runs: dict, smooth: dict) -> list:
+    """(row, preset, seed, committed run, smoothed run) for every smoothed run, with its committed run."""
+    out = []
+    for row in ROWS:
+        for preset, name in PRESETS.items():
+            name = name.format(row=row)
+            for seed in sorted(smooth.get(name, {})):
+                if seed not in runs.get(row, {}):
+                    sys.exit(f"runs/{name}/seed_{seed} has no ../runs/{row}/seed_{seed} to compare with")
+                out.append((row, preset, seed, runs[row][seed], smooth[name][seed]))
+    return out
+
+
+def runs_table(pp: list) -> str:
+    lines = ["| row | seed | limits | " + " | ".join(METRICS) + " |", "|---|---|---|" + "---|" * len(METRICS)]
+    done = set()
+    for row, preset, seed, base, sm in sorted(pp, key=lambda p: (ROWS.index(p[0]), p[2], list(PRESETS).index(p[1]))):
+        for label, run in (("off", base), (f"`{preset}`", sm)):
+            if (row, seed, label) not in done:
+                done.add((row, seed, label))
+                lines.append(f"| `{row}` | {seed} | {label} | " + " | ".join(f"{run['metrics'][m]:.2f}" for m in METRICS) + " |")
+    return "\n".join(lines)
+
+
+def diff_table(pp: list) -> str:
+    lines = ["| row | limits | metric | seeds | per-seed mean differences | on − off, paired | resolved? |",
+             "|---|---|---|---|---|---|---|"]
+    for row, preset in ((r, p) for r in ROWS for p in PRESETS):
+        mine = [p for p in pp if p[:2] == (row, preset)]
+        if not mine:
+            continue
+        for metric in PAIRED:
+            diffs, per_seed = [], []
+            for _, _, _, base, sm in mine:
+                a, b = route_values(sm["records"], metric), route_values(base["records"], metric)
+                d = [(a[k] - b[k]) * (-1 if metric in LOWER_IS_BETTER else 1) for k in sorted(set(a) & set(b))]
+                diffs += d
+                per_seed.append(float(np.mean(d)))
+            m, ci, _, _ = paired_stats(diffs, per_seed)
+            sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
+            lines.append(f"| `{row}` | `{preset}` | {metric}{sign} | {','.join(str(p[2]) for p in mine)} | "
+                         + ", ".join(f"{d:+.2f}" for d in per_seed) + f" | {m:+.2f} ± {ci:.2f} | {'yes' if abs(m) > ci else 'no'} |")
+    return "\n".join(lines)
+
+
+def rows_table(pp: list) -> str:
+    """Table I's headline pair, drif - tfpp, with the limits off and under each preset both rows ran."""
+    lines = ["| limits | metric | seeds | per-seed mean differences | `drif` − `tfpp`, paired | resolved? |",
+             "|---|---|---|---|---|---|"]
+    for preset in ("off", *PRESETS):
+        runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp if p[0] == row and (preset == "off" or p[1] == preset)}
+                for row in ("drif", "tfpp")}
+        if not (set(runs["drif"]) & set(runs["tfpp"])):
+            continue
+        for metric in ("DS", "SR", "CRoute"):
+            diffs, per_seed = route_differences(runs, "drif", "tfpp", metric)
+            m, ci, _, _ = paired_stats(diffs, per_seed)
+            sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
+            lines.append(f"| {'off' if preset == 'off' else f'`{preset}`'} | {metric}{sign} | "
+                         f"{','.join(map(str, sorted(set(runs['drif']) & set(runs['tfpp']))))} | "
+                         + ", ".join(f"{d:+.2f}" for d in per_seed) + f" | {m:+.2f} ± {ci:.2f} | {'yes' if abs(m) > ci else 'no'} |")
+    return "\n".join(lines)
+
+
+CANDIDATES = ("off", "bounds", "margin", "margin_rise", "margin_rise_steer")
+DS_SLACK = 1.0          # the rule: the highest mean Comfort among candidates within 1 DS of "off"
+
+
+def chosen(val: dict) -> str | None:
+    """The candidate the rule picks from the validation runs: the highest mean Comfort over the
+    seeds among those whose mean DS is at least "off"'s minus ``DS_SLACK``."""
+    mean = {c: {m: np.mean([r["metrics"][m] for r in val[f"val_{c}"].values()]) for m in ("DS", "Comfort")}
+            for c in CANDIDATES if f"val_{c}" in val}
+    if "off" not in mean:
+        return None
+    ok = [c for c in mean if c != "off" and mean[c]["DS"] >= mean["off"]["DS"] - DS_SLACK]
+    return max(ok, key=lambda c: mean[c]["Comfort"]) if ok else None
+
+
+def validation_table(val: dict) -> str:
+    seeds = sorted(set().union(*(v for v in val.values())))
+    lines = ["| candidate | " + " | ".join(f"DS seed {s} | Comfort seed {s}" for s in seeds) + " | mean DS | mean Comfort |",
+             "|---|" + "---|---|" * len(seeds) + "---|---|"]
+    for c in CANDIDATES:
+        runs = val.get(f"val_{c}", {})
+        if not runs:
+            continue
+        cells = [f"{runs[s]['metrics'][m]:.2f}" if s in runs else "--" for s in seeds for m in ("DS", "Comfort")]
+        lines.append(f"| `{c}` | " + " | ".join(cells) + f" | {np.mean([r['metrics']['DS'] for r in runs.values()]):.2f}"
+                     f" | {np.mean([r['metrics']['Comfort'] for r in runs.values()]):.2f} |")
+    pick = chosen(val)
+    return "\n".join(lines) + f"\n\nThe rule picks: **{pick or 'none'}**."
+
+
+def main():
+    val = load_runs(os.path.join(HERE, "validation"))
+    pp = pairs(load_runs(os.path.join(HERE, "..")), load_runs(HERE))
+    if not pp:
+        sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")
+    readme = os.path.join(HERE, "README.md")
+    for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
+                        ("rows", rows_table(pp))):
+        if not write_block(readme, block, text):
+            sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
+        print(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
