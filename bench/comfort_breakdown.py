@@ -37,6 +37,19 @@ def report(traces: list[dict], label: str) -> None:
     for k, name in enumerate(S.COMFORT_CHECKS):
         print(f"  {100 * (1 - ok[:, k].mean()):5.1f} % of segments outside the {name} bound")
     print(f"  {100 * (1 - ok.all(axis=1).mean()):5.1f} % outside any (the metric's failures)")
+    standing = np.array([st for tr in traces for st in standing_segments(tr)])
+    print(f"  {100 * standing.mean():5.1f} % of segments standing still throughout (under 0.1 m/s), "
+          f"{sum(len(tr['speed']) for tr in traces) / 10:.0f} s in all; Comfort over the other segments, pooled: "
+          f"{100 * ok[~standing].all(axis=1).mean():.2f}")
+
+
+def standing_segments(trace: dict) -> list[bool]:
+    """For each segment route_comfort_segments scores: whether the ego stood (< 0.1 m/s) throughout."""
+    segs = S.route_comfort_segments(trace) or []
+    v, n = np.asarray(trace["speed"], float), S.COMFORT_SEGMENT
+    if len(segs) == 1 and len(v) <= n:
+        return [bool(v.max() < 0.1)]
+    return [bool(v[k * n:(k + 1) * n].max() < 0.1) for k in range(len(segs))]
 
 
 def jerk_causes(logs: list[dict], label: str) -> None:
