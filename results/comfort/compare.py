@@ -8,7 +8,8 @@ suite, same code of the closed loop. So each pair differs by the limits alone, r
 The first table lists both runs' metrics; the second the paired per-route differences smoothed
 minus committed (drif.report's ``paired_stats``, as the claims checks compute them: the per-route
 interval, widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the
-fourth Table I's headline pair, drif - tfpp, with the limits off and on.
+fourth Table I's headline pair, drif - tfpp, with the limits off and on; the fifth Table I with
+the limits on every learned row, and drif.report's claims check of it.
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
 ``bench.seed=7``, 44 routes, the checkpoints of drif seeds 0 and 1); the third table lists them and
@@ -23,9 +24,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import LOWER_IS_BETTER, load_runs, paired_stats, per_route, route_differences, write_block  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
 
-ROWS = ("drif", "tfpp")
+from drif.report import (CLAIMS, CLAIMS_BY_TABLE, LOWER_IS_BETTER, _all, build_table, load_runs, paired,  # noqa: E402
+                         paired_stats, per_route, render, route_differences, verdict, write_block)
+
+ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
+RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")   # rule-based: the limits act on learned agents only
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
 PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
 METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
@@ -104,6 +109,20 @@ def rows_table(pp: list) -> str:
     return "\n".join(lines)
 
 
+def table1_with_limits(base: dict, smooth: dict) -> str:
+    """Table I and its claims check as drif.report writes them, with every learned row's runs
+    replaced by its ``+smooth=comfort`` runs (the rule rows as they are; a learned row without
+    them is missing)."""
+    t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml")))
+    runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in t1["rows"]
+            if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}
+    table = build_table(runs, t1["rows"], t1["columns"])
+    claims = [(text, paired(runs, *pp[0], metric) if len(pp) == 1 else _all(runs, pp, metric))
+              for text, metric, pp in (CLAIMS[i] for i in CLAIMS_BY_TABLE["table1"])]
+    return render(table, t1["columns"], "Table I with +smooth=comfort on every learned row",
+                  [(t, r, verdict(r)) for t, r in claims])["md"].rstrip()
+
+
 CANDIDATES = ("off", "bounds", "margin", "margin_rise", "margin_rise_steer")
 DS_SLACK = 1.0          # the rule: the highest mean Comfort among candidates within 1 DS of "off"
 
@@ -136,12 +155,13 @@ def validation_table(val: dict) -> str:
 
 def main():
     val = load_runs(os.path.join(HERE, "validation"))
-    pp = pairs(load_runs(os.path.join(HERE, "..")), load_runs(HERE))
+    base, smooth = load_runs(os.path.join(HERE, "..")), load_runs(HERE)
+    pp = pairs(base, smooth)
     if not pp:
         sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")
     readme = os.path.join(HERE, "README.md")
     for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
-                        ("rows", rows_table(pp))):
+                        ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth))):
         if not write_block(readme, block, text):
             sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
         print(text + "\n")

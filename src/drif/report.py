@@ -50,6 +50,9 @@ CLAIMS = [
     ("keeping aux losses in stage 2 does not help SR", "SR", [("drif", "stage2_aux")]),
     ("the expert is an upper bound on DS", "DS", [("expert", "drif")]),
 ]
+#: which of CLAIMS each table's claims check lists
+CLAIMS_BY_TABLE = {"table1": [0, 1, 2, 3, 4, 11], "static_risk": [5, 6], "risk_sources": [7], "supervision": [8, 9],
+                   "stage2_aux": [10]}
 
 
 def load_runs(results: str) -> dict:
@@ -278,12 +281,10 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     specs += [(k, v["caption"], v["rows"], ab["columns"]) for k, v in ab["tables"].items()]
     claims = [(text, paired(runs, *pairs[0], metric) if len(pairs) == 1 else _all(runs, pairs, metric))
               for text, metric, pairs in CLAIMS]
-    by_table = {"table1": [0, 1, 2, 3, 4, 11], "static_risk": [5, 6], "risk_sources": [7], "supervision": [8, 9],
-                "stage2_aux": [10]}
     out, md_all = {}, []
     for key, caption, rows, columns in specs:
         table = build_table(runs, rows, columns)
-        cl = [(CLAIMS[i][0], claims[i][1], verdict(claims[i][1])) for i in by_table.get(key, [])]
+        cl = [(CLAIMS[i][0], claims[i][1], verdict(claims[i][1])) for i in CLAIMS_BY_TABLE.get(key, [])]
         r = render(table, columns, caption, cl)
         base = os.path.join(results, "tables", key)
         write_table(base, r)
