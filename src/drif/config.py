@@ -151,7 +151,7 @@ class AgentConfig:
     kind: str = "drif"                # one of AGENTS
     checkpoint: Optional[str] = None  # learned agents: evaluate this stage-2 final.pt instead of training one
     creep: Optional[CreepConfig] = None   # learned agents: +creep=tfpp
-    smooth: Optional[SmoothConfig] = None  # learned agents: comfort limits on the speed control, +smooth=bounds
+    smooth: Optional[SmoothConfig] = None  # learned agents: comfort limits on the control, +smooth=comfort
 
 
 @dataclass

@@ -36,7 +36,8 @@ class ControllerConfig:
 
 @dataclass
 class SmoothConfig:
-    """Comfort limits on the longitudinal command (``Controller(smooth=...)``)."""
+    """Comfort limits on a learned agent's control (``Controller(smooth=...)``). The release from a
+    bypassed brake is jerk-limited like any other change: out of -8 m/s^2 at 3 m/s^3 it takes 2.7 s."""
     jerk_max: float = 4.0            # m/s^3: the acceleration command moves at most jerk_max * dt a tick
     accel_max: float = 2.4           # m/s^2: cap on the acceleration command
     brake_bypass: float = -4.0       # m/s^2: a harder brake than this is applied at once (no jerk limit)
