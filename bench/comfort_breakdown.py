@@ -27,8 +27,9 @@ import numpy as np  # noqa: E402
 from drif import scoring as S  # noqa: E402
 
 
-def report(traces: list[dict], label: str) -> None:
-    segs = [c for tr in traces for c in (S.route_comfort_segments(tr) or [])]   # the metric's own checks
+def report(traces: list[dict], per_trace: list[list], label: str) -> None:
+    """``per_trace``: each trace's route_comfort_segments (the metric's own checks), [] for none."""
+    segs = [c for tr_segs in per_trace for c in tr_segs]
     both = [S.route_comfort(tr) for tr in traces]
     rad = [S.route_comfort(tr, yaw_rate_unit="rad") for tr in traces]
     ok = np.array(segs)
@@ -37,29 +38,25 @@ def report(traces: list[dict], label: str) -> None:
     for k, name in enumerate(S.COMFORT_CHECKS):
         print(f"  {100 * (1 - ok[:, k].mean()):5.1f} % of segments outside the {name} bound")
     print(f"  {100 * (1 - ok.all(axis=1).mean()):5.1f} % outside any (the metric's failures)")
-    standing = np.array([st for tr in traces for st in standing_segments(tr)])
+    standing = np.array([st for tr, tr_segs in zip(traces, per_trace) for st in standing_segments(tr, len(tr_segs))])
     print(f"  {100 * standing.mean():5.1f} % of segments standing still throughout (under 0.1 m/s), "
           f"{sum(len(tr['speed']) for tr in traces) / 10:.0f} s in all; Comfort over the other segments, pooled: "
           f"{100 * ok[~standing].all(axis=1).mean():.2f}")
 
 
-def standing_segments(trace: dict) -> list[bool]:
-    """For each segment route_comfort_segments scores: whether the ego stood (< 0.1 m/s) throughout."""
-    segs = S.route_comfort_segments(trace) or []
+def standing_segments(trace: dict, n_segments: int) -> list[bool]:
+    """For each of the trace's ``n_segments`` scored segments (20 samples from the start; a
+    shorter trace is one): whether the ego stood (< 0.1 m/s) throughout."""
     v, n = np.asarray(trace["speed"], float), S.COMFORT_SEGMENT
-    if len(segs) == 1 and len(v) <= n:
-        return [bool(v.max() < 0.1)]
-    return [bool(v[k * n:(k + 1) * n].max() < 0.1) for k in range(len(segs))]
+    return [bool(v[k * n:(k + 1) * n].max() < 0.1) for k in range(n_segments)]
 
 
-def jerk_causes(logs: list[dict], label: str) -> None:
-    """What each segment outside the longitudinal-jerk bound holds (route_comfort's segments:
-    20 samples from the start, the last partial one dropped)."""
+def jerk_causes(logs: list[dict], per_trace: list[list], label: str) -> None:
+    """What each segment outside the longitudinal-jerk bound holds (``per_trace``: as for report)."""
     jerk = S.COMFORT_CHECKS.index("lon jerk")
     causes = dict.fromkeys(("hard brake", "standstill", "collision", "none of these"), 0)
-    for lg in logs:
+    for lg, segs in zip(logs, per_trace):
         tr = lg["trace"]
-        segs = S.route_comfort_segments(tr) or []
         v, t = np.asarray(tr["speed"], float), np.asarray(tr["t"], float)
         acc = np.concatenate([[0.0], np.diff(v) / np.maximum(np.diff(t), 1e-9)])    # the applied acceleration
         hits = [e["t"] for e in lg["events"] if "collision" in e["type"]]
@@ -79,6 +76,13 @@ def jerk_causes(logs: list[dict], label: str) -> None:
     print(f"{label}: {n} segments outside the lon jerk bound hold " + ", ".join(f"{c}: {k}" for c, k in causes.items()))
 
 
+def breakdown(logs: list[dict], label: str) -> None:
+    traces = [lg["trace"] for lg in logs]
+    per_trace = [S.route_comfort_segments(tr) or [] for tr in traces]      # once per trace, for both
+    report(traces, per_trace, label)
+    jerk_causes(logs, per_trace, label)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--run", help="a run folder whose evaluation is in cache/eval/")
@@ -96,9 +100,7 @@ def main():
         with open(path) as f:
             logs = json.load(f)
         every = max(1, len(logs) // a.routes)
-        logs = logs[::every][: a.routes]
-        report([lg["trace"] for lg in logs], a.run)
-        jerk_causes(logs, a.run)
+        breakdown(logs[::every][: a.routes], a.run)
     if a.expert:
         from drif.agents.expert import Expert
         from drif.evaluate import evaluate
@@ -106,8 +108,7 @@ def main():
         suite = make_suite(2024, 220)
         routes = suite[:: max(1, len(suite) // a.routes)][: a.routes]
         logs = evaluate(routes, Expert, workers=2, progress=False)
-        report([lg["trace"] for lg in logs], "expert")
-        jerk_causes(logs, "expert")
+        breakdown(logs, "expert")
 
 
 if __name__ == "__main__":

@@ -26,23 +26,14 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from omegaconf import OmegaConf  # noqa: E402
 
-from drif.report import (CLAIMS, CLAIMS_BY_TABLE, LOWER_IS_BETTER, _all, build_table, load_runs, paired,  # noqa: E402
-                         paired_stats, per_route, render, route_differences, verdict, write_block)
+from drif.report import (CLAIMS, CLAIMS_BY_TABLE, LOWER_IS_BETTER, RULE_ROWS, _all, build_table,  # noqa: E402
+                         load_runs, paired, paired_stats, render, route_differences, verdict, write_block)
 
 ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
-RULE_ROWS = ("expert", "sanity_stop", "sanity_cruise")   # rule-based: the limits act on learned agents only
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
 PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
 METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
 PAIRED = ("DS", "SR", "CRoute", "Comfort")
-
-
-def route_values(records: list, metric: str) -> dict:
-    """route_id -> the route's value of ``metric``: drif.report's per_route, plus Comfort (a route
-    too short to have a segment has none, and drops out as the metric's mean drops it)."""
-    if metric != "Comfort":
-        return per_route(records, metric)
-    return {r["route_id"]: r["drif"]["comfort"] for r in records if r["drif"].get("comfort") is not None}
 
 
 def pairs(runs: dict, smooth: dict) -> list:
@@ -76,13 +67,9 @@ def diff_table(pp: list) -> str:
         mine = [p for p in pp if p[:2] == (row, preset)]
         if not mine:
             continue
+        runs = {"on": {p[2]: p[4] for p in mine}, "off": {p[2]: p[3] for p in mine}}
         for metric in PAIRED:
-            diffs, per_seed = [], []
-            for _, _, _, base, sm in mine:
-                a, b = route_values(sm["records"], metric), route_values(base["records"], metric)
-                d = [(a[k] - b[k]) * (-1 if metric in LOWER_IS_BETTER else 1) for k in sorted(set(a) & set(b))]
-                diffs += d
-                per_seed.append(float(np.mean(d)))
+            diffs, per_seed = route_differences(runs, "on", "off", metric)
             m, ci, _, _ = paired_stats(diffs, per_seed)
             sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
             lines.append(f"| `{row}` | `{preset}` | {metric}{sign} | {','.join(str(p[2]) for p in mine)} | "
@@ -111,8 +98,8 @@ def rows_table(pp: list) -> str:
 
 def table1_with_limits(base: dict, smooth: dict) -> str:
     """Table I and its claims check as drif.report writes them, with every learned row's runs
-    replaced by its ``+smooth=comfort`` runs (the rule rows as they are; a learned row without
-    them is missing)."""
+    replaced by its ``+smooth=comfort`` runs (the rule rows as they are: the limits act on learned
+    agents only; a learned row without them is missing)."""
     t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml")))
     runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in t1["rows"]
             if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}

@@ -84,7 +84,9 @@ def mean_ci(values: list) -> tuple[float, float | None]:
 
 
 def per_route(records: list, metric: str) -> dict:
-    """route_id -> per-route value of ``metric`` (DS: score; SR: success; CRoute: had a collision)."""
+    """route_id -> per-route value of ``metric`` (DS: score; SR: success; CRoute: had a collision;
+    Comfort: the route's smoothness, absent for a route too short to have one, as the metric's
+    mean leaves it out)."""
     out = {}
     for r in records:
         d = r.get("drif", {})
@@ -94,6 +96,8 @@ def per_route(records: list, metric: str) -> dict:
             out[r["route_id"]] = 100.0 * bool(d.get("success"))
         elif metric == "CRoute":
             out[r["route_id"]] = 100.0 * (d.get("n_collisions", 0) > 0)
+        elif metric == "Comfort" and d.get("comfort") is not None:
+            out[r["route_id"]] = d["comfort"]
     return out
 
 

@@ -363,16 +363,14 @@ def run(cfg: DictConfig) -> dict:
             shutil.rmtree(os.path.join(out, "checkpoints"))
         train_info = checkpoint_info(cfg.agent.checkpoint) if cfg.agent.checkpoint else prepare(cfg, out, cfg.progress)
         wall.update(train_info["wall_time_s"])
-        from drif.config import without_absent      # options at their "as before" value key nothing
         agent = without_absent({"agent": OmegaConf.to_container(cfg.agent, resolve=True)})["agent"]
-        make_agent = AgentFromCheckpoint(train_info["ckpt"], agent.get("creep"), agent.get("smooth"))
+        options = {k: agent[k] for k in ("creep", "smooth") if agent.get(k)}   # those at "as before" key nothing
+        make_agent = AgentFromCheckpoint(train_info["ckpt"], **options)
     else:
-        make_agent = agent_factory(cfg.agent.kind)
+        make_agent, options = agent_factory(cfg.agent.kind), None
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
-    options = None if train_info is None else {k: v for k, v in (("creep", make_agent.creep),
-                                                                 ("smooth", make_agent.smooth)) if v} or None
     ekey = eval_key(routes, cfg.agent.kind, None if train_info is None else train_info["ckpt"], options)
     edir = os.path.join(cfg.paths.cache, "eval", ekey)
     logs_path = os.path.join(edir, "logs.json")
