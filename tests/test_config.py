@@ -97,6 +97,21 @@ def test_the_default_commands_find_every_committed_run():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
+MORE_SEEDS = _saved_configs(os.path.join("more_seeds", "runs"))
+
+
+@pytest.mark.skipif(not MORE_SEEDS, reason="no more_seeds runs in this checkout")
+def test_the_more_seeds_runs_are_what_the_default_commands_compose():
+    """Each run in results/more_seeds/runs/ (seeds 3-5 beside the default's 0-2) is what
+    ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside: the same recipe
+    as results/runs/, another seed."""
+    from drif.run import config_diff
+    assert len(MORE_SEEDS) == 9                                # drif, drif_single, tfpp: seeds 3-5
+    for saved in MORE_SEEDS:
+        name, seed, made = _made(saved)
+        assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
+
+
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
 COMFORT_COMMANDS = {"smooth": ("+smooth=bounds",), "comfort": ("+smooth=comfort",), "val_off": (),
                     "val_bounds": ("+smooth=bounds",),

@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 
-from drif.report import mean_ci, report
+from drif.report import mean_ci, merge_runs, report, seed_parts
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -28,6 +28,30 @@ def test_mean_ci_is_a_t_interval():
     m, ci = mean_ci([1.0, 2.0, 3.0])
     assert m == 2.0 and abs(ci - 4.303 * 1.0 / np.sqrt(3)) < 1e-9
     assert mean_ci([5.0]) == (5.0, None)
+
+
+def test_merge_runs_joins_seeds_and_names_a_clash(tmp_path):
+    a, b = str(tmp_path / "a"), str(tmp_path / "b")
+    fake_run(a, "drif", 0, [70.0, 80.0])
+    fake_run(b, "drif", 3, [60.0, 90.0])
+    fake_run(b, "tfpp", 3, [50.0, 50.0])
+    runs = merge_runs(a, b)
+    assert sorted(runs["drif"]) == [0, 3] and sorted(runs["tfpp"]) == [3]
+    assert runs["drif"][3]["metrics"]["DS"] == 75.0
+    fake_run(b, "drif", 0, [1.0, 2.0])
+    try:
+        merge_runs(a, b)
+    except SystemExit as e:
+        assert "drif seed 0" in str(e)
+    else:
+        raise AssertionError("a seed in two folders must be an error")
+
+
+def test_seed_parts_are_the_defaults_the_others_and_all():
+    assert seed_parts({0, 1, 2, 3, 4, 5}) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)]
+    assert seed_parts([2, 0, 1]) == [(0, 1, 2)]                  # no others: one part, not three
+    assert seed_parts({3, 4}) == [(3, 4)]
+    assert seed_parts(set()) == []
 
 
 def test_report_tables_missing_cells_and_claims(tmp_path):

@@ -1,14 +1,15 @@
-"""Table I's headline comparison at six seeds: multi-frame DRiF against multi-frame TF++ (no simulation).
+"""Table I's two comparisons of DRiF with a learned row at six seeds: multi-frame DRiF against
+multi-frame TF++ and against single-frame DRiF (no simulation).
 
     python results/more_seeds/compare.py      # prints the tables and writes them into README.md
 
 Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3-5 are
 this folder's (runs/<name>/seed_<s>), made with the same command and commit on the same machine
-type. For each pair of rows: DS per seed, and the paired per-route differences (drif.report's
-``route_differences`` and ``paired_stats``, as the claims checks compute them) over seeds 0-2, 3-5
-and all of them, with the per-seed mean differences and their standard deviation. The seed-spread
-table of the default's report predicted, from seeds 0-2, how many seeds would resolve the paper's
-gap; this measures it.
+type (drif.report's ``merge_runs`` joins the two). For each pair of rows: DS per seed, and the
+paired per-route differences (drif.report's ``route_differences`` and ``paired_stats``, as the
+claims checks compute them) over seeds 0-2, 3-5 and all of them, with the per-seed mean
+differences and their standard deviation. The seed-spread table of the default's report
+predicted, from seeds 0-2, how many seeds would resolve the paper's gap; this measures it.
 """
 import os
 import sys
@@ -20,9 +21,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import LOWER_IS_BETTER, load_runs, paired_stats, route_differences, write_block  # noqa: E402
+from drif.report import LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_parts, write_block  # noqa: E402
 
-PAIRS = (("drif", "tfpp"),)                       # (better, worse): Table I's headline claim
+PAIRS = (("drif", "tfpp"), ("drif", "drif_single"))   # (better, worse): Table I's two claims between learned rows
 METRICS = ("DS", "SR", "CRoute")
 
 
@@ -31,19 +32,6 @@ def paper_gap(t1, better: str, worse: str, metric: str) -> float:
     col = list(t1.columns).index(metric)
     gap = t1.rows[better].paper[col] - t1.rows[worse].paper[col]
     return -gap if metric in LOWER_IS_BETTER else gap
-
-
-def merged() -> dict:
-    runs, more = load_runs(os.path.join(HERE, "..")), load_runs(HERE)
-    out = {}
-    for name in set(more) | {n for p in PAIRS for n in p}:
-        seeds = dict(runs.get(name, {}))
-        clash = set(seeds) & set(more.get(name, {}))
-        if clash:
-            sys.exit(f"{name} seed {min(clash)} is in both ../runs/ and runs/ here; keep one")
-        seeds.update(more.get(name, {}))
-        out[name] = seeds
-    return out
 
 
 def per_seed_table(runs: dict) -> str:
@@ -65,11 +53,10 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
-        have = sorted(set(runs[better]) & set(runs[worse]))
-        parts = [p for p in ([s for s in have if s <= 2], [s for s in have if s > 2], have) if p]
+        parts = seed_parts(set(runs[better]) & set(runs[worse]))
         for metric in METRICS:
             gap = paper_gap(t1, better, worse, metric)
-            for part in dict.fromkeys(tuple(p) for p in parts):
+            for part in parts:
                 sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
                 diffs, per_seed = route_differences(sub, better, worse, metric)
                 m, ci, _, n = paired_stats(diffs, per_seed)
@@ -82,7 +69,7 @@ def pair_table(runs: dict) -> str:
 
 
 def main():
-    runs = merged()
+    runs = merge_runs(os.path.join(HERE, ".."), HERE)
     readme = os.path.join(HERE, "README.md")
     for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs))):
         if not write_block(readme, block, text):

@@ -73,6 +73,27 @@ def load_runs(results: str) -> dict:
     return runs
 
 
+def merge_runs(*folders: str) -> dict:
+    """``load_runs`` of several results folders, merged seed by seed (the default's seeds 0-2 in
+    ``results/`` and more seeds elsewhere). A (name, seed) in two of them is an error, named."""
+    out: dict = {}
+    for folder in folders:
+        for name, seeds in load_runs(folder).items():
+            clash = set(seeds) & set(out.get(name, {}))
+            if clash:
+                raise SystemExit(f"{name} seed {min(clash)} is in two of {', '.join(folders)}; keep one")
+            out.setdefault(name, {}).update(seeds)
+    return out
+
+
+def seed_parts(seeds, first=(0, 1, 2)) -> list[tuple]:
+    """The seed sets to read a comparison over: the ``first`` ones (the default sweep's), the
+    others, and all of them, each once and only where not empty."""
+    have = sorted(seeds)
+    parts = (tuple(s for s in have if s in first), tuple(s for s in have if s not in first), tuple(have))
+    return [p for p in dict.fromkeys(parts) if p]
+
+
 def mean_ci(values: list) -> tuple[float, float | None]:
     v = np.array([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
     if len(v) == 0:
