@@ -1,15 +1,18 @@
-"""The comfort limits (+smooth=bounds) on the default's checkpoints: what they change (no simulation).
+"""The comfort limits (+smooth=<preset>) on the default's checkpoints: what they change (no simulation).
 
     python results/comfort/compare.py      # prints the tables and writes them into README.md
 
-Each run here (runs/<row>_smooth/seed_<s>) evaluated the stage-2 checkpoint of the default's run
-../runs/<row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same
-suite, same code of the closed loop. So each pair differs by the limits alone, route by route.
-The first table lists both runs' metrics; the second the paired per-route differences smoothed
-minus committed (drif.report's ``paired_stats``, as the claims checks compute them: the per-route
-interval, widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the
-fourth Table I's headline pair, drif - tfpp, with the limits off and on; the fifth Table I with
-the limits on every learned row, and drif.report's claims check of it.
+Each run here (runs/<row>_<smooth|comfort>/seed_<s>) evaluated the stage-2 checkpoint of the run
+<row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same suite, same
+code of the closed loop. So each pair differs by the limits alone, route by route. That run is
+the default's (../runs/, seeds 0-2) or one of ../more_seeds/ (seeds 3-5, same recipe and commit).
+The first table lists both runs' metrics; the second the paired per-route differences on minus
+off (drif.report's ``paired_stats``, as the claims checks compute them: the per-route interval,
+widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the fourth
+Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the limits
+off and on; the fifth Table I with the limits on every learned row over seeds 0-2, and
+drif.report's claims check of it. The second and fourth read seeds 0-2, the others and all of
+them where a row has more than seeds 0-2.
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
 ``bench.seed=7``, 44 routes, the checkpoints of drif seeds 0 and 1); the third table lists them and
@@ -27,7 +30,8 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 from omegaconf import OmegaConf  # noqa: E402
 
 from drif.report import (CLAIMS, CLAIMS_BY_TABLE, LOWER_IS_BETTER, RULE_ROWS, _all, build_table,  # noqa: E402
-                         load_runs, paired, paired_stats, render, route_differences, verdict, write_block)
+                         load_runs, merge_runs, paired, paired_stats, render, route_differences, seed_parts,
+                         verdict, write_block)
 
 ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
@@ -64,49 +68,57 @@ def diff_table(pp: list) -> str:
     lines = ["| row | limits | metric | seeds | per-seed mean differences | on − off, paired | resolved? |",
              "|---|---|---|---|---|---|---|"]
     for row, preset in ((r, p) for r in ROWS for p in PRESETS):
-        mine = [p for p in pp if p[:2] == (row, preset)]
-        if not mine:
-            continue
-        runs = {"on": {p[2]: p[4] for p in mine}, "off": {p[2]: p[3] for p in mine}}
+        mine = {p[2]: p for p in pp if p[:2] == (row, preset)}
         for metric in PAIRED:
-            diffs, per_seed = route_differences(runs, "on", "off", metric)
-            m, ci, _, _ = paired_stats(diffs, per_seed)
-            sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
-            lines.append(f"| `{row}` | `{preset}` | {metric}{sign} | {','.join(str(p[2]) for p in mine)} | "
-                         + ", ".join(f"{d:+.2f}" for d in per_seed) + f" | {m:+.2f} ± {ci:.2f} | {'yes' if abs(m) > ci else 'no'} |")
+            for part in seed_parts(mine):
+                runs = {"on": {s: mine[s][4] for s in part}, "off": {s: mine[s][3] for s in part}}
+                lines.append(f"| `{row}` | `{preset}` | " + paired_row(runs, "on", "off", metric, part))
     return "\n".join(lines)
+
+
+def paired_row(runs: dict, better: str, worse: str, metric: str, part) -> str:
+    """The cells metric, seeds, per-seed mean differences, paired difference and its verdict."""
+    diffs, per_seed = route_differences(runs, better, worse, metric)
+    m, ci, _, _ = paired_stats(diffs, per_seed)
+    sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
+    return (f"{metric}{sign} | {','.join(map(str, part))} | " + ", ".join(f"{d:+.2f}" for d in per_seed)
+            + f" | {m:+.2f} ± {ci:.2f} | {'yes' if abs(m) > ci else 'no'} |")
+
+
+#: Table I's claims between two learned rows: (better, worse)
+ROW_PAIRS = (("drif", "tfpp"), ("drif", "drif_single"))
 
 
 def rows_table(pp: list) -> str:
-    """Table I's headline pair, drif - tfpp, with the limits off and under each preset both rows ran."""
-    lines = ["| limits | metric | seeds | per-seed mean differences | `drif` − `tfpp`, paired | resolved? |",
-             "|---|---|---|---|---|---|"]
-    for preset in ("off", *PRESETS):
-        runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp if p[0] == row and (preset == "off" or p[1] == preset)}
-                for row in ("drif", "tfpp")}
-        if not (set(runs["drif"]) & set(runs["tfpp"])):
-            continue
-        for metric in ("DS", "SR", "CRoute"):
-            diffs, per_seed = route_differences(runs, "drif", "tfpp", metric)
-            m, ci, _, _ = paired_stats(diffs, per_seed)
-            sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
-            lines.append(f"| {'off' if preset == 'off' else f'`{preset}`'} | {metric}{sign} | "
-                         f"{','.join(map(str, sorted(set(runs['drif']) & set(runs['tfpp']))))} | "
-                         + ", ".join(f"{d:+.2f}" for d in per_seed) + f" | {m:+.2f} ± {ci:.2f} | {'yes' if abs(m) > ci else 'no'} |")
+    """Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the
+    limits off and under each preset both rows ran, over seeds 0-2, the others and all."""
+    lines = ["| pair | limits | metric | seeds | per-seed mean differences | paired | resolved? |",
+             "|---|---|---|---|---|---|---|"]
+    for better, worse in ROW_PAIRS:
+        for preset in ("off", *PRESETS):
+            runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp
+                          if p[0] == row and (preset == "off" or p[1] == preset)} for row in (better, worse)}
+            for metric in ("DS", "SR", "CRoute"):
+                for part in seed_parts(set(runs[better]) & set(runs[worse])):
+                    sub = {k: {s: runs[k][s] for s in part} for k in runs}
+                    lines.append(f"| `{better}` − `{worse}` | {'off' if preset == 'off' else f'`{preset}`'} | "
+                                 + paired_row(sub, better, worse, metric, part))
     return "\n".join(lines)
 
 
-def table1_with_limits(base: dict, smooth: dict) -> str:
+def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2)) -> str:
     """Table I and its claims check as drif.report writes them, with every learned row's runs
     replaced by its ``+smooth=comfort`` runs (the rule rows as they are: the limits act on learned
-    agents only; a learned row without them is missing)."""
+    agents only; a learned row without them is missing), over ``seeds``: the default's, which
+    every row has."""
     t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml")))
     runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in t1["rows"]
             if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}
+    runs = {n: {s: r for s, r in by_seed.items() if s in seeds} for n, by_seed in runs.items()}
     table = build_table(runs, t1["rows"], t1["columns"])
     claims = [(text, paired(runs, *pp[0], metric) if len(pp) == 1 else _all(runs, pp, metric))
               for text, metric, pp in (CLAIMS[i] for i in CLAIMS_BY_TABLE["table1"])]
-    return render(table, t1["columns"], "Table I with +smooth=comfort on every learned row",
+    return render(table, t1["columns"], f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}",
                   [(t, r, verdict(r)) for t, r in claims])["md"].rstrip()
 
 
@@ -142,7 +154,7 @@ def validation_table(val: dict) -> str:
 
 def main():
     val = load_runs(os.path.join(HERE, "validation"))
-    base, smooth = load_runs(os.path.join(HERE, "..")), load_runs(HERE)
+    base, smooth = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds")), load_runs(HERE)
     pp = pairs(base, smooth)
     if not pp:
         sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")
