@@ -70,6 +70,9 @@ def pair_table(runs: dict) -> str:
 
 def main():
     runs = merge_runs(os.path.join(HERE, ".."), HERE)
+    missing = sorted({n for p in PAIRS for n in p} - set(runs))
+    if missing:
+        sys.exit(f"no finished {missing[0]} run in ../runs/ or runs/ here; make it with the command in README.md")
     readme = os.path.join(HERE, "README.md")
     for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs))):
         if not write_block(readme, block, text):
