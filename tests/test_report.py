@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 
-from drif.report import mean_ci, merge_runs, report, seed_parts
+from drif.report import mean_ci, merge_runs, report, seed_parts, table1_md
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -45,6 +45,21 @@ def test_merge_runs_joins_seeds_and_names_a_clash(tmp_path):
         assert "drif seed 0" in str(e)
     else:
         raise AssertionError("a seed in two folders must be an error")
+
+
+def test_table1_md_is_the_reports_table_one_over_the_runs_given(tmp_path):
+    res = str(tmp_path / "results")
+    rng = np.random.default_rng(1)
+    for seed in range(2):
+        base = rng.uniform(50, 90, 30)
+        fake_run(res, "drif", seed, base + 10)
+        fake_run(res, "tfpp", seed, base)
+    runs = merge_runs(res)
+    md = table1_md(runs, "Table I here", os.path.join(ROOT, "ablations"))
+    assert md.startswith("**Table I here**") and "| TF++ | 0 | -- (84.41)" in md       # a missing row is marked
+    assert "multi-frame DRiF beats multi-frame TF++ on DS: **supported**" in md
+    assert "Δ = +10.00" in md and f"over {2 * 30} route-seed pairs, 2 seeds" in md
+    assert "multi-frame beats single-frame DRiF on DS: **missing**" in md and sorted(runs) == ["drif", "tfpp"]
 
 
 def test_seed_parts_are_the_defaults_the_others_and_all():

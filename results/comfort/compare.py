@@ -24,14 +24,14 @@ import sys
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+ABLATIONS = os.path.join(HERE, "..", "..", "ablations")
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from omegaconf import OmegaConf  # noqa: E402
 
-from drif.report import (CLAIMS, CLAIMS_BY_TABLE, LOWER_IS_BETTER, RULE_ROWS, _all, build_table,  # noqa: E402
-                         load_runs, merge_runs, paired, paired_stats, render, route_differences, seed_parts,
-                         verdict, write_block)
+from drif.report import (LOWER_IS_BETTER, RULE_ROWS, load_runs, merge_runs, paired_stats,  # noqa: E402
+                         route_differences, seed_parts, table1_md, write_block)
 
 ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
@@ -111,15 +111,11 @@ def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2)) -> str:
     replaced by its ``+smooth=comfort`` runs (the rule rows as they are: the limits act on learned
     agents only; a learned row without them is missing), over ``seeds``: the default's, which
     every row has."""
-    t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml")))
-    runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in t1["rows"]
+    names = OmegaConf.load(os.path.join(ABLATIONS, "table1.yaml")).rows
+    runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in names
             if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}
     runs = {n: {s: r for s, r in by_seed.items() if s in seeds} for n, by_seed in runs.items()}
-    table = build_table(runs, t1["rows"], t1["columns"])
-    claims = [(text, paired(runs, *pp[0], metric) if len(pp) == 1 else _all(runs, pp, metric))
-              for text, metric, pp in (CLAIMS[i] for i in CLAIMS_BY_TABLE["table1"])]
-    return render(table, t1["columns"], f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}",
-                  [(t, r, verdict(r)) for t, r in claims])["md"].rstrip()
+    return table1_md(runs, f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}", ABLATIONS)
 
 
 CANDIDATES = ("off", "bounds", "margin", "margin_rise", "margin_rise_steer")

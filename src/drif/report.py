@@ -340,6 +340,16 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     return out
 
 
+def table1_md(runs: dict, caption: str, ablations: str = "ablations") -> str:
+    """Table I and its claims check as ``report`` writes them, over ``runs`` (Markdown): for the
+    experiment folders that read it over other runs (more seeds, other control)."""
+    t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(ablations, "table1.yaml")))
+    table = build_table(runs, t1["rows"], t1["columns"])
+    claims = [(text, paired(runs, *pp[0], metric) if len(pp) == 1 else _all(runs, pp, metric))
+              for text, metric, pp in (CLAIMS[i] for i in CLAIMS_BY_TABLE["table1"])]
+    return render(table, t1["columns"], caption, [(t, r, verdict(r)) for t, r in claims])["md"].rstrip()
+
+
 def suite_check(runs) -> str:
     """Were all runs evaluated on the same routes? Route ids are hashes of each route's content,
     so a run whose set of ids differs from the most common one drove (partly) other routes, e.g.
