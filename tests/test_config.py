@@ -106,7 +106,7 @@ def test_the_more_seeds_runs_are_what_the_default_commands_compose():
     ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside: the same recipe
     as results/runs/, another seed."""
     from drif.run import config_diff
-    assert len(MORE_SEEDS) == 9                                # drif, drif_single, tfpp: seeds 3-5
+    assert len(MORE_SEEDS) == 12                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5
     for saved in MORE_SEEDS:
         name, seed, made = _made(saved)
         assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved

@@ -11,7 +11,7 @@ off (drif.report's ``paired_stats``, as the claims checks compute them: the per-
 widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the fourth
 Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the limits
 off and on; the fifth Table I with the limits on every learned row over seeds 0-2, and
-drif.report's claims check of it. The second and fourth read seeds 0-2, the others and all of
+drif.report's claims check of it; the sixth the same over seeds 0-5 (the rule rows have 0-2). The second and fourth read seeds 0-2, the others and all of
 them where a row has more than seeds 0-2.
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
@@ -156,7 +156,8 @@ def main():
         sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")
     readme = os.path.join(HERE, "README.md")
     for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
-                        ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth))):
+                        ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth)),
+                        ("table1_six", table1_with_limits(base, smooth, seeds=tuple(range(6))))):
         if not write_block(readme, block, text):
             sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
         print(text + "\n")

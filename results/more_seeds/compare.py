@@ -21,9 +21,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_parts, write_block  # noqa: E402
+from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_parts,  # noqa: E402
+                         table1_md, write_block)
 
-PAIRS = (("drif", "tfpp"), ("drif", "drif_single"))   # (better, worse): Table I's two claims between learned rows
+#: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
+PAIRS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"))
 METRICS = ("DS", "SR", "CRoute")
 
 
@@ -74,7 +76,9 @@ def main():
     if missing:
         sys.exit(f"no finished {missing[0]} run in ../runs/ or runs/ here; make it with the command in README.md")
     readme = os.path.join(HERE, "README.md")
-    for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs))):
+    t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../runs/, 3-5 from runs/ here)",
+                   os.path.join(HERE, "..", "..", "ablations"))
+    for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)):
         if not write_block(readme, block, text):
             sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
         print(text + "\n")
