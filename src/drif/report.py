@@ -304,13 +304,10 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     ab = OmegaConf.to_container(OmegaConf.load(os.path.join(ablations, "ablations.yaml")))
     specs = [("table1", "Table I: closed loop", t1["rows"], t1["columns"])]
     specs += [(k, v["caption"], v["rows"], ab["columns"]) for k, v in ab["tables"].items()]
-    claims = [(text, paired(runs, *pairs[0], metric) if len(pairs) == 1 else _all(runs, pairs, metric))
-              for text, metric, pairs in CLAIMS]
     out, md_all = {}, []
     for key, caption, rows, columns in specs:
         table = build_table(runs, rows, columns)
-        cl = [(CLAIMS[i][0], claims[i][1], verdict(claims[i][1])) for i in CLAIMS_BY_TABLE.get(key, [])]
-        r = render(table, columns, caption, cl)
+        r = render(table, columns, caption, claims_check(runs, key))
         base = os.path.join(results, "tables", key)
         write_table(base, r)
         if key != "table1":
@@ -340,14 +337,23 @@ def report(results: str = "results", ablations: str = "ablations", readme: str |
     return out
 
 
+def claims_check(runs: dict, key: str) -> list:
+    """Table ``key``'s claims check: (text, result, verdict) for each of its CLAIMS (CLAIMS_BY_TABLE),
+    a chain of pairs taking its weakest link's result (``_all``)."""
+    out = []
+    for i in CLAIMS_BY_TABLE.get(key, []):
+        text, metric, pairs = CLAIMS[i]
+        res = paired(runs, *pairs[0], metric) if len(pairs) == 1 else _all(runs, pairs, metric)
+        out.append((text, res, verdict(res)))
+    return out
+
+
 def table1_md(runs: dict, caption: str, ablations: str = "ablations") -> str:
     """Table I and its claims check as ``report`` writes them, over ``runs`` (Markdown): for the
     experiment folders that read it over other runs (more seeds, other control)."""
     t1 = OmegaConf.to_container(OmegaConf.load(os.path.join(ablations, "table1.yaml")))
-    table = build_table(runs, t1["rows"], t1["columns"])
-    claims = [(text, paired(runs, *pp[0], metric) if len(pp) == 1 else _all(runs, pp, metric))
-              for text, metric, pp in (CLAIMS[i] for i in CLAIMS_BY_TABLE["table1"])]
-    return render(table, t1["columns"], caption, [(t, r, verdict(r)) for t, r in claims])["md"].rstrip()
+    return render(build_table(runs, t1["rows"], t1["columns"]), t1["columns"], caption,
+                  claims_check(runs, "table1"))["md"].rstrip()
 
 
 def suite_check(runs) -> str:
