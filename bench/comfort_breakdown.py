@@ -30,10 +30,10 @@ from drif import scoring as S  # noqa: E402
 def report(traces: list[dict], per_trace: list[list], label: str) -> None:
     """``per_trace``: each trace's route_comfort_segments (the metric's own checks), [] for none."""
     segs = [c for tr_segs in per_trace for c in tr_segs]
-    both = [S.route_comfort(tr) for tr in traces]
+    both = [S.comfort_of_segments(tr_segs) for tr_segs in per_trace if tr_segs]     # route_comfort, from per_trace
     rad = [S.route_comfort(tr, yaw_rate_unit="rad") for tr in traces]
     ok = np.array(segs)
-    print(f"{label}: {len(traces)} routes, {len(segs)} segments; Comfort {np.nanmean([v for v in both if v is not None]):.2f}, "
+    print(f"{label}: {len(traces)} routes, {len(segs)} segments; Comfort {np.nanmean(both):.2f}, "
           f"with the yaw rate in rad/s {np.nanmean([v for v in rad if v is not None]):.2f}")
     for k, name in enumerate(S.COMFORT_CHECKS):
         print(f"  {100 * (1 - ok[:, k].mean()):5.1f} % of segments outside the {name} bound")

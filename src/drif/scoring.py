@@ -653,8 +653,12 @@ def route_comfort(trace: Mapping[str, Any] | None, yaw_rate_unit: str = "deg") -
     the value Bench2Drive hard-codes).
     """
     segments = route_comfort_segments(trace, yaw_rate_unit)
-    if segments is None:
-        return None
+    return None if segments is None else comfort_of_segments(segments)
+
+
+def comfort_of_segments(segments: list) -> float:
+    """``route_comfort`` from ``route_comfort_segments``' (non-empty) result: the share of
+    comfortable segments, in %."""
     return 100.0 * sum(all(s) for s in segments) / len(segments)
 
 
