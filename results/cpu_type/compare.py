@@ -13,6 +13,10 @@ Three sets of `drif` runs of the default recipe, all with the same command and s
 Then the paired differences between them (per seed and pooled over the seeds both have), and,
 per seed, every Xeon-made row of ../wide_heads_recipe/runs against the EPYC's current `drif` and the Xeon's.
 The paired differences use drif.report.paired, as the claims checks do.
+
+Last (block ``narrow``), a control with today's 16-channel heads: `tfpp_single` remade on another
+Xeon (narrow_heads/runs/tfpp_single/seed_<s>) against the AVX-512 EPYC's run of the same seed in
+../more_seeds/runs/.
 """
 import os
 import sys
@@ -70,6 +74,22 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
     return "\n".join(lines)
 
 
+def narrow_table() -> str:
+    xeon = load_runs(os.path.join(HERE, "narrow_heads"))
+    epyc = load_runs(os.path.join(HERE, "..", "more_seeds"))
+    lines = ["| comparison | seed | CPU (remade) | stage 1 sha256 (remade / EPYC) | DS | SR | CRoute | DS (remade / EPYC) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name in sorted(xeon):
+        for seed in sorted(xeon[name]):
+            x, e = xeon[name][seed], epyc[name][seed]
+            runs = {"Xeon": {seed: x}, "EPYC": {seed: e}}
+            sha = " / ".join(r["provenance"]["checkpoint_sha256"]["stage1"][:8] for r in (x, e))
+            lines.append(f"| `{name}` Xeon − EPYC | {seed} | {x['provenance']['cpu']['model']} | {sha} | "
+                         + " | ".join(paired_cells(runs, "Xeon", "EPYC"))
+                         + f" | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")
+    return "\n".join(lines)
+
+
 def main():
     recipe = load_runs(os.path.join(HERE, "..", "wide_heads_recipe"))
     sets = {PRE: load_runs(os.path.join(HERE, "before_refactor"))["drif"],
@@ -77,7 +97,7 @@ def main():
             XEON: load_runs(HERE)["drif"]}
     readme = os.path.join(HERE, "README.md")
     for block, text in (("runs", runs_table(sets)), ("controls", controls_table(sets)),
-                        ("xeon_rows", xeon_rows_table(recipe, sets))):
+                        ("xeon_rows", xeon_rows_table(recipe, sets)), ("narrow", narrow_table())):
         write_block(readme, block, text)
         print(text + "\n")
 
