@@ -67,6 +67,10 @@ def test_seed_parts_are_the_defaults_the_others_and_all():
     assert seed_parts([2, 0, 1]) == [(0, 1, 2)]                  # no others: one part, not three
     assert seed_parts({3, 4}) == [(3, 4)]
     assert seed_parts(set()) == []
+    two = ((0, 1, 2), (3, 4, 5))                                 # two batches on one machine type, the rest on another
+    assert seed_parts(range(9), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), tuple(range(9))]
+    assert seed_parts(range(6), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)]
+    assert seed_parts({0, 1, 2, 6}, two) == [(0, 1, 2), (6,), (0, 1, 2, 6)]
 
 
 def test_report_tables_missing_cells_and_claims(tmp_path):

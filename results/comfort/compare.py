@@ -5,14 +5,16 @@
 Each run here (runs/<row>_<smooth|comfort>/seed_<s>) evaluated the stage-2 checkpoint of the run
 <row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same suite, same
 code of the closed loop. So each pair differs by the limits alone, route by route. That run is
-the default's (../runs/, seeds 0-2) or one of ../more_seeds/ (seeds 3-5, same recipe and commit).
+the default's (../runs/, seeds 0-2) or one of ../more_seeds/ (seeds 3 and up, same recipe and commit;
+seeds 0-5 on the sweep's machine type, an AVX-512 AMD EPYC, seeds 6-8 on an AVX-512 Intel Xeon).
 The first table lists both runs' metrics; the second the paired per-route differences on minus
 off (drif.report's ``paired_stats``, as the claims checks compute them: the per-route interval,
 widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the fourth
 Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the limits
 off and on; the fifth Table I with the limits on every learned row over seeds 0-2, and
-drif.report's claims check of it; the sixth the same over seeds 0-5 (the rule rows have 0-2). The second and fourth read seeds 0-2, the others and all of
-them where a row has more than seeds 0-2.
+drif.report's claims check of it; the sixth the same over every seed made with the limits (the
+rule rows have 0-2). The second and fourth read seeds 0-2, 3-5, 0-5, 6-8 and all of them, each
+where a row has it (``EPYC``).
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
 ``bench.seed=7``, 44 routes, the checkpoints of drif seeds 0 and 1); the third table lists them and
@@ -38,6 +40,8 @@ ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
 METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
 PAIRED = ("DS", "SR", "CRoute", "Comfort")
+#: the seeds made on the sweep's machine type, in two batches (the sweep's, then 3-5); the rest on a Xeon
+EPYC = ((0, 1, 2), (3, 4, 5))
 
 
 def pairs(runs: dict, smooth: dict) -> list:
@@ -70,7 +74,7 @@ def diff_table(pp: list) -> str:
     for row, preset in ((r, p) for r in ROWS for p in PRESETS):
         mine = {p[2]: p for p in pp if p[:2] == (row, preset)}
         for metric in PAIRED:
-            for part in seed_parts(mine):
+            for part in seed_parts(mine, EPYC):
                 runs = {"on": {s: mine[s][4] for s in part}, "off": {s: mine[s][3] for s in part}}
                 lines.append(f"| `{row}` | `{preset}` | " + paired_row(runs, "on", "off", metric, part))
     return "\n".join(lines)
@@ -99,23 +103,24 @@ def rows_table(pp: list) -> str:
             runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp
                           if p[0] == row and (preset == "off" or p[1] == preset)} for row in (better, worse)}
             for metric in ("DS", "SR", "CRoute"):
-                for part in seed_parts(set(runs[better]) & set(runs[worse])):
+                for part in seed_parts(set(runs[better]) & set(runs[worse]), EPYC):
                     sub = {k: {s: runs[k][s] for s in part} for k in runs}
                     lines.append(f"| `{better}` − `{worse}` | {'off' if preset == 'off' else f'`{preset}`'} | "
                                  + paired_row(sub, better, worse, metric, part))
     return "\n".join(lines)
 
 
-def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2)) -> str:
+def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2), caption: str | None = None) -> str:
     """Table I and its claims check as drif.report writes them, with every learned row's runs
     replaced by its ``+smooth=comfort`` runs (the rule rows as they are: the limits act on learned
     agents only; a learned row without them is missing), over ``seeds``: the default's, which
-    every row has."""
+    every row has, or (None) every seed made with the limits."""
     names = OmegaConf.load(os.path.join(ABLATIONS, "table1.yaml")).rows
     runs = {n: (base[n] if n in RULE_ROWS else smooth[f"{n}_comfort"]) for n in names
             if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}
-    runs = {n: {s: r for s, r in by_seed.items() if s in seeds} for n, by_seed in runs.items()}
-    return table1_md(runs, f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}", ABLATIONS)
+    if seeds is not None:
+        runs = {n: {s: r for s, r in by_seed.items() if s in seeds} for n, by_seed in runs.items()}
+    return table1_md(runs, caption or f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}", ABLATIONS)
 
 
 CANDIDATES = ("off", "bounds", "margin", "margin_rise", "margin_rise_steer")
@@ -157,7 +162,8 @@ def main():
     readme = os.path.join(HERE, "README.md")
     for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
                         ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth)),
-                        ("table1_six", table1_with_limits(base, smooth, seeds=tuple(range(6))))):
+                        ("table1_all", table1_with_limits(base, smooth, seeds=None,
+                                                          caption="Table I with +smooth=comfort on every learned row, every seed made with it"))):
         if not write_block(readme, block, text):
             sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
         print(text + "\n")

@@ -1,14 +1,16 @@
-"""Table I's two comparisons of DRiF with a learned row at six seeds: multi-frame DRiF against
-multi-frame TF++ and against single-frame DRiF (no simulation).
+"""Table I's comparisons of DRiF with a learned row at more seeds than the default's three:
+multi-frame DRiF against multi-frame TF++, single-frame DRiF and single-frame TF++ (no simulation).
 
     python results/more_seeds/compare.py      # prints the tables and writes them into README.md
 
-Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3-5 are
-this folder's (runs/<name>/seed_<s>), made with the same command and commit on the same machine
-type (drif.report's ``merge_runs`` joins the two). For each pair of rows: DS per seed, and the
-paired per-route differences (drif.report's ``route_differences`` and ``paired_stats``, as the
-claims checks compute them) over seeds 0-2, 3-5 and all of them, with the per-seed mean
-differences and their standard deviation. The seed-spread table of the default's report
+Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3 and up
+are this folder's (runs/<name>/seed_<s>), made with the same command and commit (drif.report's
+``merge_runs`` joins the two): seeds 0-5 on the sweep's machine type (an AVX-512 AMD EPYC), seeds
+6-8 of ``drif`` and ``tfpp`` on an AVX-512 Intel Xeon (which trains other weights: ../cpu_type/).
+For each pair of rows: DS per seed, and the paired per-route differences (drif.report's
+``route_differences`` and ``paired_stats``, as the claims checks compute them) over seeds 0-2,
+3-5, the EPYC's 0-5, the Xeon's 6-8 and all of them (each where the pair has it), with the
+per-seed mean differences and their standard deviation. The seed-spread table of the default's report
 predicted, from seeds 0-2, how many seeds would resolve the paper's gap; this measures it.
 """
 import os
@@ -27,6 +29,8 @@ from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differ
 #: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
 PAIRS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"))
 METRICS = ("DS", "SR", "CRoute")
+#: the seeds made on the sweep's machine type, in two batches (the sweep's, then 3-5); the rest on a Xeon
+EPYC = ((0, 1, 2), (3, 4, 5))
 
 
 def paper_gap(t1, better: str, worse: str, metric: str) -> float:
@@ -55,10 +59,10 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
-        parts = seed_parts(set(runs[better]) & set(runs[worse]))
+        by = seed_parts(set(runs[better]) & set(runs[worse]), EPYC)
         for metric in METRICS:
             gap = paper_gap(t1, better, worse, metric)
-            for part in parts:
+            for part in by:
                 sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
                 diffs, per_seed = route_differences(sub, better, worse, metric)
                 m, ci, _, n = paired_stats(diffs, per_seed)
@@ -76,7 +80,7 @@ def main():
     if missing:
         sys.exit(f"no finished {missing[0]} run in ../runs/ or runs/ here; make it with the command in README.md")
     readme = os.path.join(HERE, "README.md")
-    t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../runs/, 3-5 from runs/ here)",
+    t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../runs/, 3 and up from runs/ here)",
                    os.path.join(HERE, "..", "..", "ablations"))
     for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)):
         if not write_block(readme, block, text):

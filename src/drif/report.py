@@ -86,11 +86,15 @@ def merge_runs(*folders: str) -> dict:
     return out
 
 
-def seed_parts(seeds, first=(0, 1, 2)) -> list[tuple]:
-    """The seed sets to read a comparison over: the ``first`` ones (the default sweep's), the
-    others, and all of them, each once and only where not empty."""
+def seed_parts(seeds, groups=((0, 1, 2),)) -> list[tuple]:
+    """The seed sets to read a comparison over: each of ``groups`` (default: the default sweep's
+    seeds), the groups together, the seeds in none of them, and all; each once and only where
+    not empty. E.g. groups ((0, 1, 2), (3, 4, 5)) for seeds made in two batches on one machine
+    type, the rest on another."""
     have = sorted(seeds)
-    parts = (tuple(s for s in have if s in first), tuple(s for s in have if s not in first), tuple(have))
+    grouped = [tuple(s for s in have if s in g) for g in groups]
+    union = tuple(s for s in have if any(s in g for g in groups))
+    parts = (*grouped, union, tuple(s for s in have if s not in union), tuple(have))
     return [p for p in dict.fromkeys(parts) if p]
 
 
