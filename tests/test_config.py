@@ -102,11 +102,11 @@ MORE_SEEDS = _saved_configs(os.path.join("more_seeds", "runs"))
 
 @pytest.mark.skipif(not MORE_SEEDS, reason="no more_seeds runs in this checkout")
 def test_the_more_seeds_runs_are_what_the_default_commands_compose():
-    """Each run in results/more_seeds/runs/ (seeds 3-5 beside the default's 0-2) is what
+    """Each run in results/more_seeds/runs/ (seeds 3 and up beside the default's 0-2) is what
     ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside: the same recipe
     as results/runs/, another seed."""
     from drif.run import config_diff
-    assert len(MORE_SEEDS) == 12                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5
+    assert len(MORE_SEEDS) == 18                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5; drif, tfpp: 6-8
     for saved in MORE_SEEDS:
         name, seed, made = _made(saved)
         assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
