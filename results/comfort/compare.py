@@ -110,7 +110,7 @@ def rows_table(pp: list) -> str:
     return "\n".join(lines)
 
 
-def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2), caption: str | None = None) -> str:
+def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2)) -> str:
     """Table I and its claims check as drif.report writes them, with every learned row's runs
     replaced by its ``+smooth=comfort`` runs (the rule rows as they are: the limits act on learned
     agents only; a learned row without them is missing), over ``seeds``: the default's, which
@@ -120,7 +120,8 @@ def table1_with_limits(base: dict, smooth: dict, seeds=(0, 1, 2), caption: str |
             if (n in RULE_ROWS and n in base) or f"{n}_comfort" in smooth}
     if seeds is not None:
         runs = {n: {s: r for s, r in by_seed.items() if s in seeds} for n, by_seed in runs.items()}
-    return table1_md(runs, caption or f"Table I with +smooth=comfort on every learned row, seeds {','.join(map(str, seeds))}", ABLATIONS)
+    which = "every seed made with it" if seeds is None else f"seeds {','.join(map(str, seeds))}"
+    return table1_md(runs, f"Table I with +smooth=comfort on every learned row, {which}", ABLATIONS)
 
 
 CANDIDATES = ("off", "bounds", "margin", "margin_rise", "margin_rise_steer")
@@ -162,8 +163,7 @@ def main():
     readme = os.path.join(HERE, "README.md")
     for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
                         ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth)),
-                        ("table1_all", table1_with_limits(base, smooth, seeds=None,
-                                                          caption="Table I with +smooth=comfort on every learned row, every seed made with it"))):
+                        ("table1_all", table1_with_limits(base, smooth, seeds=None))):
         if not write_block(readme, block, text):
             sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
         print(text + "\n")

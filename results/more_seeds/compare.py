@@ -59,10 +59,10 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
-        by = seed_parts(set(runs[better]) & set(runs[worse]), EPYC)
+        parts = seed_parts(set(runs[better]) & set(runs[worse]), EPYC)
         for metric in METRICS:
             gap = paper_gap(t1, better, worse, metric)
-            for part in by:
+            for part in parts:
                 sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
                 diffs, per_seed = route_differences(sub, better, worse, metric)
                 m, ci, _, n = paired_stats(diffs, per_seed)
