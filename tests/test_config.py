@@ -242,6 +242,8 @@ def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):
     assert summary["provenance"]["git_sha"] == "start"
     cpu = summary["provenance"]["cpu"]                       # which numpy kernels made these numbers
     assert cpu["machine"] and cpu["numpy_simd"] and all(isinstance(f, str) for f in cpu["numpy_simd"])
+    if os.path.exists("/proc/cpuinfo"):                      # "AMD EPYC" alone names CPU types that train apart
+        assert cpu["cpuid"]["cpu family"].isdigit() and cpu["cpuid"]["model"].isdigit(), cpu["cpuid"]
 
 
 @pytest.mark.parametrize("launcher", ["local", "slurm", "slurm_local"])

@@ -3,8 +3,9 @@ import json
 import os
 
 import numpy as np
+import pytest
 
-from drif.report import mean_ci, merge_runs, report, seed_parts, table1_md
+from drif.report import mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -71,6 +72,21 @@ def test_seed_parts_are_the_defaults_the_others_and_all():
     assert seed_parts(range(9), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), tuple(range(9))]
     assert seed_parts(range(6), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)]
     assert seed_parts({0, 1, 2, 6}, two) == [(0, 1, 2), (6,), (0, 1, 2, 6)]
+    three = ((6, 7, 8), (9, 10, 11))                             # batches on two other machine types, each read alone
+    assert seed_parts(range(12), two, three) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), (9, 10, 11),
+                                                 tuple(range(12))]
+    assert seed_parts(range(9), two, three) == seed_parts(range(9), two)   # a batch not made yet reads as before
+    assert seed_parts({0, 6, 9, 12}, two, three) == [(0,), (6,), (9,), (12,), (0, 6, 9, 12)]
+
+
+def test_seed_batches_read_the_machines_file(tmp_path):
+    groups, others = seed_batches(os.path.join(os.path.dirname(__file__), "..", "results", "more_seeds", "machines.yaml"))
+    assert groups[0] == (0, 1, 2) and {s for b in groups + others for s in b} >= set(range(9))
+    assert not {s for b in groups for s in b} & {s for b in others for s in b}     # each seed on one CPU type
+    bad = tmp_path / "machines.yaml"
+    bad.write_text("- cpu: x\n  batch: [[0]]\n")
+    with pytest.raises(SystemExit, match="machines.yaml: not a list of.*fix the file"):
+        seed_batches(str(bad))
 
 
 def test_report_tables_missing_cells_and_claims(tmp_path):

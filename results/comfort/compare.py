@@ -6,15 +6,15 @@ Each run here (runs/<row>_<smooth|comfort>/seed_<s>) evaluated the stage-2 check
 <row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same suite, same
 code of the closed loop. So each pair differs by the limits alone, route by route. That run is
 the default's (../runs/, seeds 0-2) or one of ../more_seeds/ (seeds 3 and up, same recipe and commit;
-seeds 0-5 on the sweep's machine type, an AVX-512 AMD EPYC, seeds 6-8 on an AVX-512 Intel Xeon).
+each batch of seeds on the CPU type ../more_seeds/machines.yaml names).
 The first table lists both runs' metrics; the second the paired per-route differences on minus
 off (drif.report's ``paired_stats``, as the claims checks compute them: the per-route interval,
 widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfort; the fourth
 Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the limits
 off and on; the fifth Table I with the limits on every learned row over seeds 0-2, and
 drif.report's claims check of it; the sixth the same over every seed made with the limits (the
-rule rows have 0-2). The second and fourth read seeds 0-2, 3-5, 0-5, 6-8 and all of them, each
-where a row has it (``EPYC``).
+rule rows have 0-2). The second and fourth read each batch of seeds, the first CPU type's batches together and
+all of them, each where a row has it (``MACHINES``).
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
 ``bench.seed=7``, 44 routes, the checkpoints of drif seeds 0 and 1); the third table lists them and
@@ -33,15 +33,15 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 from omegaconf import OmegaConf  # noqa: E402
 
 from drif.report import (LOWER_IS_BETTER, RULE_ROWS, load_runs, merge_runs, paired_stats,  # noqa: E402
-                         route_differences, seed_parts, table1_md, write_block)
+                         route_differences, seed_batches, seed_parts, table1_md, write_block)
 
 ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
 PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
 METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
 PAIRED = ("DS", "SR", "CRoute", "Comfort")
-#: the seeds made on the sweep's machine type, in two batches (the sweep's, then 3-5); the rest on a Xeon
-EPYC = ((0, 1, 2), (3, 4, 5))
+#: which CPU type made which seeds: drif.report.seed_batches reads it
+MACHINES = os.path.join(HERE, "..", "more_seeds", "machines.yaml")
 
 
 def pairs(runs: dict, smooth: dict) -> list:
@@ -74,7 +74,7 @@ def diff_table(pp: list) -> str:
     for row, preset in ((r, p) for r in ROWS for p in PRESETS):
         mine = {p[2]: p for p in pp if p[:2] == (row, preset)}
         for metric in PAIRED:
-            for part in seed_parts(mine, EPYC):
+            for part in seed_parts(mine, *seed_batches(MACHINES)):
                 runs = {"on": {s: mine[s][4] for s in part}, "off": {s: mine[s][3] for s in part}}
                 lines.append(f"| `{row}` | `{preset}` | " + paired_row(runs, "on", "off", metric, part))
     return "\n".join(lines)
@@ -103,7 +103,7 @@ def rows_table(pp: list) -> str:
             runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp
                           if p[0] == row and (preset == "off" or p[1] == preset)} for row in (better, worse)}
             for metric in ("DS", "SR", "CRoute"):
-                for part in seed_parts(set(runs[better]) & set(runs[worse]), EPYC):
+                for part in seed_parts(set(runs[better]) & set(runs[worse]), *seed_batches(MACHINES)):
                     sub = {k: {s: runs[k][s] for s in part} for k in runs}
                     lines.append(f"| `{better}` − `{worse}` | {'off' if preset == 'off' else f'`{preset}`'} | "
                                  + paired_row(sub, better, worse, metric, part))

@@ -14,9 +14,9 @@ Then the paired differences between them (per seed and pooled over the seeds bot
 per seed, every Xeon-made row of ../wide_heads_recipe/runs against the EPYC's current `drif` and the Xeon's.
 The paired differences use drif.report.paired, as the claims checks do.
 
-Last (block ``narrow``), a control with today's 16-channel heads: `tfpp_single` remade on another
-Xeon (narrow_heads/runs/tfpp_single/seed_<s>) against the AVX-512 EPYC's run of the same seed in
-../more_seeds/runs/.
+Last (block ``narrow``), controls with today's 16-channel heads: `tfpp_single` remade on another
+Xeon (narrow_heads/runs/tfpp_single/seed_<s>) and on an AMD EPYC of family 26 (zen5/runs/...)
+against the family-25 EPYC's run of the same seed in ../more_seeds/runs/ (``REMADE``).
 """
 import os
 import sys
@@ -74,19 +74,40 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
     return "\n".join(lines)
 
 
+#: folder here -> the CPU type its remade runs of ../more_seeds/ were made on
+REMADE = {"narrow_heads": "Xeon", "zen5": "EPYC fam. 26"}
+
+
+def driven(r: dict) -> dict:
+    """A route record less its wall time (``meta.duration_system``), which no two runs share."""
+    return {**r, "meta": {k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}}
+
+
+def same_records(a: list, b: list) -> str:
+    """How many of the routes both runs drove gave equal records (less their wall time), out of how many."""
+    x, y = ({r["route_id"]: driven(r) for r in recs} for recs in (a, b))
+    both = sorted(set(x) & set(y))
+    return f"{sum(x[i] == y[i] for i in both)}/{len(both)}"
+
+
 def narrow_table() -> str:
-    xeon = load_runs(os.path.join(HERE, "narrow_heads"))
     epyc = load_runs(os.path.join(HERE, "..", "more_seeds"))
-    lines = ["| comparison | seed | CPU (remade) | stage 1 sha256 (remade / EPYC) | DS | SR | CRoute | DS (remade / EPYC) |",
-             "|---|---|---|---|---|---|---|---|"]
-    for name in sorted(xeon):
-        for seed in sorted(xeon[name]):
-            x, e = xeon[name][seed], epyc[name][seed]
-            runs = {"Xeon": {seed: x}, "EPYC": {seed: e}}
-            sha = " / ".join(r["provenance"]["checkpoint_sha256"]["stage1"][:8] for r in (x, e))
-            lines.append(f"| `{name}` Xeon − EPYC | {seed} | {x['provenance']['cpu']['model']} | {sha} | "
-                         + " | ".join(paired_cells(runs, "Xeon", "EPYC"))
-                         + f" | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")
+    lines = ["| comparison | seed | CPU (remade) | stage 1 sha256 (remade / EPYC) | stage 2 sha256 (remade / EPYC) "
+             "| equal route records | DS | SR | CRoute | DS (remade / EPYC) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for folder, cpu in REMADE.items():
+        remade = load_runs(os.path.join(HERE, folder))
+        for name in sorted(remade):
+            for seed in sorted(remade[name]):
+                x, e = remade[name][seed], epyc[name][seed]
+                runs = {cpu: {seed: x}, "EPYC": {seed: e}}
+                sha = [" / ".join(r["provenance"]["checkpoint_sha256"][k][:8] for r in (x, e)) for k in ("stage1", "stage2")]
+                cpuid = x["provenance"]["cpu"].get("cpuid") or {}
+                fam = f" (family {cpuid['cpu family']}, model {cpuid['model']})" if cpuid else ""
+                lines.append(f"| `{name}` {cpu} − EPYC | {seed} | {x['provenance']['cpu']['model']}{fam} | {sha[0]} | {sha[1]} | "
+                             f"{same_records(x['records'], e['records'])} | "
+                             + " | ".join(paired_cells(runs, cpu, "EPYC"))
+                             + f" | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")
     return "\n".join(lines)
 
 

@@ -5,11 +5,11 @@ multi-frame DRiF against multi-frame TF++, single-frame DRiF and single-frame TF
 
 Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3 and up
 are this folder's (runs/<name>/seed_<s>), made with the same command and commit (drif.report's
-``merge_runs`` joins the two): seeds 0-5 on the sweep's machine type (an AVX-512 AMD EPYC), seeds
-6-8 of ``drif`` and ``tfpp`` on an AVX-512 Intel Xeon (which trains other weights: ../cpu_type/).
+``merge_runs`` joins the two), each batch of seeds on the CPU type machines.yaml names (another
+type can train other weights: ../cpu_type/).
 For each pair of rows: DS per seed, and the paired per-route differences (drif.report's
-``route_differences`` and ``paired_stats``, as the claims checks compute them) over seeds 0-2,
-3-5, the EPYC's 0-5, the Xeon's 6-8 and all of them (each where the pair has it), with the
+``route_differences`` and ``paired_stats``, as the claims checks compute them) over each batch
+of seeds, the first CPU type's batches together and all of them (each where the pair has it), with the
 per-seed mean differences and their standard deviation. The seed-spread table of the default's report
 predicted, from seeds 0-2, how many seeds would resolve the paper's gap; this measures it.
 """
@@ -23,14 +23,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_parts,  # noqa: E402
+from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_batches, seed_parts,  # noqa: E402
                          table1_md, write_block)
 
 #: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
 PAIRS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"))
 METRICS = ("DS", "SR", "CRoute")
-#: the seeds made on the sweep's machine type, in two batches (the sweep's, then 3-5); the rest on a Xeon
-EPYC = ((0, 1, 2), (3, 4, 5))
+#: which CPU type made which seeds: drif.report.seed_batches reads it
+MACHINES = os.path.join(HERE, "machines.yaml")
 
 
 def paper_gap(t1, better: str, worse: str, metric: str) -> float:
@@ -59,7 +59,7 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
-        parts = seed_parts(set(runs[better]) & set(runs[worse]), EPYC)
+        parts = seed_parts(set(runs[better]) & set(runs[worse]), *seed_batches(MACHINES))
         for metric in METRICS:
             gap = paper_gap(t1, better, worse, metric)
             for part in parts:

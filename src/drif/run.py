@@ -248,15 +248,23 @@ def cpu_level() -> dict:
     suite built on an AVX2-only CPU differed from the earlier (AVX-512) machines' in 11 of 220
     routes before numpy was pinned (drif/__init__)."""
     import platform
-    model = None
+    info = {}
     try:
         with open("/proc/cpuinfo") as f:
-            model = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), None)
+            for ln in f:
+                if not ln.strip():
+                    break                                       # the first processor's fields
+                k, _, v = ln.partition(":")
+                info.setdefault(k.strip(), v.strip())
     except OSError:
         pass
+    model = info.get("model name")
+    # "AMD EPYC" names CPU types that train other weights (family 25 model 17, family 26 model 2)
+    ident = {k: info[k] for k in ("vendor_id", "cpu family", "model", "stepping") if k in info} or None
     import torch
     from drif import ALLOCATOR_ENV, MALLOC, NUMERICS_ENV
-    return {"machine": platform.machine(), "model": model or platform.processor() or None, "numpy_simd": numpy_simd(),
+    return {"machine": platform.machine(), "model": model or platform.processor() or None, "cpuid": ident,
+            "numpy_simd": numpy_simd(),
             "torch_cpu": torch.backends.cpu.get_cpu_capability(),
             "env": {k: os.environ.get(k) for k in NUMERICS_ENV + ALLOCATOR_ENV},
             "malloc": dict(MALLOC)}
