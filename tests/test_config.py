@@ -106,10 +106,25 @@ def test_the_more_seeds_runs_are_what_the_default_commands_compose():
     ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside: the same recipe
     as results/runs/, another seed."""
     from drif.run import config_diff
-    assert len(MORE_SEEDS) == 18                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5; drif, tfpp: 6-8
+    assert len(MORE_SEEDS) == 24                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5; drif, tfpp: 6-11
     for saved in MORE_SEEDS:
         name, seed, made = _made(saved)
         assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
+
+
+REMADE = _saved_configs(os.path.join("cpu_type", "narrow_heads", "runs")) + _saved_configs(os.path.join("cpu_type", "zen5", "runs"))
+
+
+@pytest.mark.skipif(not REMADE, reason="no remade cpu_type runs in this checkout")
+def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
+    """results/cpu_type/{narrow_heads,zen5}/ hold runs of results/more_seeds/ remade on other CPU
+    types: the same command, so the same config, paths aside."""
+    from drif.run import config_diff
+    assert len(REMADE) == 4                                    # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26
+    for saved in REMADE:
+        name, seed, made = _made(saved)
+        assert os.path.exists(saved.replace(os.path.join("cpu_type", "zen5" if "zen5" in saved else "narrow_heads"), "more_seeds"))
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
