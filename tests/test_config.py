@@ -141,13 +141,13 @@ def test_the_comfort_commands_find_every_committed_comfort_run():
     """Each run of results/comfort/ is what its README's command composes today (the validation's
     last candidate is the comfort preset), so the commands find them and skip."""
     from drif.run import config_diff
-    # bounds: drif 0-2; comfort: the four learned rows of Table I 0-2, drif, drif_single, tfpp 3-5, drif, tfpp 6-8;
+    # bounds: drif 0-2; comfort: the four learned rows of Table I 0-2, all four 3-5, drif, tfpp 6-11;
     # 5 candidates x 2
-    assert len(COMFORT) == 3 + 12 + 9 + 6 + 10
+    assert len(COMFORT) == 3 + 12 + 12 + 12 + 10
     for saved in COMFORT:
         name, seed, made = _made(saved)
         row, preset = name.rsplit("_", 1) if not name.startswith("val_") else ("drif", name)
-        folder = "results" if int(seed) <= 2 else "results/more_seeds"      # the default's seeds; more_seeds' 3-5
+        folder = "results" if int(seed) <= 2 else "results/more_seeds"      # the default's seeds; more_seeds' 3 and up
         ck = f"{folder}/runs/{row}/seed_{seed}/checkpoints/final.pt"
         suite = ("bench.seed=7", "bench.n_routes=44") if name.startswith("val_") else ()
         composed = _compose(f"+ablation={row}", f"seed={seed}", f"agent.checkpoint={ck}", f"name={name}",
