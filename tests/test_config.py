@@ -257,7 +257,7 @@ def test_provenance_names_the_commit_a_run_started_at(tmp_path, monkeypatch):
     assert summary["provenance"]["git_sha"] == "start"
     cpu = summary["provenance"]["cpu"]                       # which numpy kernels made these numbers
     assert cpu["machine"] and cpu["numpy_simd"] and all(isinstance(f, str) for f in cpu["numpy_simd"])
-    if os.path.exists("/proc/cpuinfo"):                      # "AMD EPYC" alone names CPU types that train apart
+    if os.path.exists("/proc/cpuinfo") and "cpu family" in open("/proc/cpuinfo").read():   # x86; "AMD EPYC" names two types
         assert cpu["cpuid"]["cpu family"].isdigit() and cpu["cpuid"]["model"].isdigit(), cpu["cpuid"]
 
 
