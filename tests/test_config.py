@@ -123,7 +123,7 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
     assert len(REMADE) == 4                                    # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26
     for saved in REMADE:
         name, seed, made = _made(saved)
-        assert os.path.exists(saved.replace(os.path.join("cpu_type", "zen5" if "zen5" in saved else "narrow_heads"), "more_seeds"))
+        assert os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 

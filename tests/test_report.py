@@ -69,18 +69,20 @@ def test_seed_parts_are_the_defaults_the_others_and_all():
     assert seed_parts({3, 4}) == [(3, 4)]
     assert seed_parts(set()) == []
     two = ((0, 1, 2), (3, 4, 5))                                 # two batches on one machine type, the rest on another
-    assert seed_parts(range(9), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), tuple(range(9))]
-    assert seed_parts(range(6), two) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)]
-    assert seed_parts({0, 1, 2, 6}, two) == [(0, 1, 2), (6,), (0, 1, 2, 6)]
-    three = ((6, 7, 8), (9, 10, 11))                             # batches on two other machine types, each read alone
-    assert seed_parts(range(12), two, three) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), (9, 10, 11),
-                                                 tuple(range(12))]
-    assert seed_parts(range(9), two, three) == seed_parts(range(9), two)   # a batch not made yet reads as before
-    assert seed_parts({0, 6, 9, 12}, two, three) == [(0,), (6,), (9,), (12,), (0, 6, 9, 12)]
+    assert seed_parts(range(9), (two,)) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), tuple(range(9))]
+    assert seed_parts(range(6), (two,)) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)]
+    assert seed_parts({0, 1, 2, 6}, (two,)) == [(0, 1, 2), (6,), (0, 1, 2, 6)]
+    three = (two, ((6, 7, 8),), ((9, 10, 11),))                 # and a batch on each of two other machine types
+    assert seed_parts(range(12), three) == [(0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5), (6, 7, 8), (9, 10, 11),
+                                            tuple(range(12))]
+    assert seed_parts(range(6), (((0, 1, 2),), ((3, 4), (5,)))) == [(0, 1, 2), (3, 4), (5,), (3, 4, 5), tuple(range(6))]
+    assert seed_parts(range(9), three) == seed_parts(range(9), (two,))   # a batch not made yet reads as before
+    assert seed_parts({0, 6, 9, 12}, three) == [(0,), (6,), (9,), (12,), (0, 6, 9, 12)]
 
 
 def test_seed_batches_read_the_machines_file(tmp_path):
-    groups, others = seed_batches(os.path.join(os.path.dirname(__file__), "..", "results", "more_seeds", "machines.yaml"))
+    machines = seed_batches(os.path.join(os.path.dirname(__file__), "..", "results", "more_seeds", "machines.yaml"))
+    groups, others = machines[0], tuple(b for batches in machines[1:] for b in batches)
     assert groups[0] == (0, 1, 2) and {s for b in groups + others for s in b} >= set(range(9))
     assert not {s for b in groups for s in b} & {s for b in others for s in b}     # each seed on one CPU type
     bad = tmp_path / "machines.yaml"

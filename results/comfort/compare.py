@@ -13,7 +13,7 @@ widened to the seeds' t interval) on DS, SR, CRoute (fewer is better) and Comfor
 Table I's two claims between learned rows, drif - tfpp and drif - drif_single, with the limits
 off and on; the fifth Table I with the limits on every learned row over seeds 0-2, and
 drif.report's claims check of it; the sixth the same over every seed made with the limits (the
-rule rows have 0-2). The second and fourth read each batch of seeds, the first CPU type's batches together and
+rule rows have 0-2). The second and fourth read each batch of seeds, each CPU type's batches together and
 all of them, each where a row has it (``MACHINES``).
 
 The candidates were compared first on another suite (validation/runs/val_<candidate>/seed_<s>:
@@ -40,8 +40,8 @@ ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 PRESETS = {"bounds": "{row}_smooth", "comfort": "{row}_comfort"}
 METRICS = ("DS", "SR", "Comfort", "CRoute", "Coll_per_km", "Eff", "MA_mean")
 PAIRED = ("DS", "SR", "CRoute", "Comfort")
-#: which CPU type made which seeds: drif.report.seed_batches reads it
-MACHINES = os.path.join(HERE, "..", "more_seeds", "machines.yaml")
+#: per CPU type, the batches of seeds it made (machines.yaml), for drif.report.seed_parts
+MACHINES = seed_batches(os.path.join(HERE, "..", "more_seeds", "machines.yaml"))
 
 
 def pairs(runs: dict, smooth: dict) -> list:
@@ -74,7 +74,7 @@ def diff_table(pp: list) -> str:
     for row, preset in ((r, p) for r in ROWS for p in PRESETS):
         mine = {p[2]: p for p in pp if p[:2] == (row, preset)}
         for metric in PAIRED:
-            for part in seed_parts(mine, *seed_batches(MACHINES)):
+            for part in seed_parts(mine, MACHINES):
                 runs = {"on": {s: mine[s][4] for s in part}, "off": {s: mine[s][3] for s in part}}
                 lines.append(f"| `{row}` | `{preset}` | " + paired_row(runs, "on", "off", metric, part))
     return "\n".join(lines)
@@ -103,7 +103,7 @@ def rows_table(pp: list) -> str:
             runs = {row: {p[2]: (p[3] if preset == "off" else p[4]) for p in pp
                           if p[0] == row and (preset == "off" or p[1] == preset)} for row in (better, worse)}
             for metric in ("DS", "SR", "CRoute"):
-                for part in seed_parts(set(runs[better]) & set(runs[worse]), *seed_batches(MACHINES)):
+                for part in seed_parts(set(runs[better]) & set(runs[worse]), MACHINES):
                     sub = {k: {s: runs[k][s] for s in part} for k in runs}
                     lines.append(f"| `{better}` − `{worse}` | {'off' if preset == 'off' else f'`{preset}`'} | "
                                  + paired_row(sub, better, worse, metric, part))

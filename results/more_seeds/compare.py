@@ -9,7 +9,7 @@ are this folder's (runs/<name>/seed_<s>), made with the same command and commit 
 type can train other weights: ../cpu_type/).
 For each pair of rows: DS per seed, and the paired per-route differences (drif.report's
 ``route_differences`` and ``paired_stats``, as the claims checks compute them) over each batch
-of seeds, the first CPU type's batches together and all of them (each where the pair has it), with the
+of seeds, each CPU type's batches together and all of them (each where the pair has it), with the
 per-seed mean differences and their standard deviation. The seed-spread table of the default's report
 predicted, from seeds 0-2, how many seeds would resolve the paper's gap; this measures it.
 """
@@ -29,8 +29,8 @@ from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differ
 #: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
 PAIRS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"))
 METRICS = ("DS", "SR", "CRoute")
-#: which CPU type made which seeds: drif.report.seed_batches reads it
-MACHINES = os.path.join(HERE, "machines.yaml")
+#: per CPU type, the batches of seeds it made (machines.yaml), for drif.report.seed_parts
+MACHINES = seed_batches(os.path.join(HERE, "machines.yaml"))
 
 
 def paper_gap(t1, better: str, worse: str, metric: str) -> float:
@@ -59,7 +59,7 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     t1 = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "table1.yaml"))
     for better, worse in PAIRS:
-        parts = seed_parts(set(runs[better]) & set(runs[worse]), *seed_batches(MACHINES))
+        parts = seed_parts(set(runs[better]) & set(runs[worse]), MACHINES)
         for metric in METRICS:
             gap = paper_gap(t1, better, worse, metric)
             for part in parts:

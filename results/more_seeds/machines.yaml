@@ -1,7 +1,7 @@
 # Which CPU type made each batch of seeds: ../runs/ (0-2) and runs/ here (3 and up), and the runs of
 # ../comfort/ made from their checkpoints. Read by compare.py here and ../comfort/compare.py
-# (drif.report.seed_batches): each batch is read alone, the first type's batches also together, and
-# all seeds together. A CPU type can train other weights than another (../cpu_type/), and a seed's
+# (drif.report.seed_batches): each batch is read alone, each type's batches also together, and all
+# seeds together. A CPU type can train other weights than another (../cpu_type/), and a seed's
 # rows are made on one machine, so every paired difference is within one type.
 - cpu: AMD EPYC, family 25 model 17 (AVX-512; drif caps oneDNN at AVX2), the sweep's
   batches: [[0, 1, 2], [3, 4, 5]]

@@ -86,31 +86,30 @@ def merge_runs(*folders: str) -> dict:
     return out
 
 
-def seed_parts(seeds, groups=((0, 1, 2),), others=()) -> list[tuple]:
-    """The seed sets to read a comparison over: each of ``groups`` (default: the default sweep's
-    seeds), the groups together, each of ``others``, the seeds in none of them, and all; each once
-    and only where not empty. E.g. groups ((0, 1, 2), (3, 4, 5)) for seeds made in two batches on
-    one machine type, others ((6, 7, 8),) for a batch made on another, which is read alone and in
-    all (a machine type trains its own weights)."""
+def seed_parts(seeds, machines=(((0, 1, 2),),)) -> list[tuple]:
+    """The seed sets to read a comparison over. ``machines`` holds, per CPU type, the batches of
+    seeds it made (default: one type, the default sweep's seeds); a type can train other weights
+    than another. The parts: each batch, each type's batches together, the seeds in no batch, and
+    all; each once and only where not empty. E.g. (((0, 1, 2), (3, 4, 5)), ((6, 7, 8),)) for two
+    batches on one type and one on another."""
     have = sorted(seeds)
-    grouped = [tuple(s for s in have if s in g) for g in groups]
-    union = tuple(s for s in have if any(s in g for g in groups))
-    other = [tuple(s for s in have if s in g) for g in others]
-    rest = tuple(s for s in have if s not in union and not any(s in g for g in others))
-    parts = (*grouped, union, *other, rest, tuple(have))
+    parts = []
+    for batches in machines:
+        parts += [tuple(s for s in have if s in b) for b in batches]
+        parts.append(tuple(s for s in have if any(s in b for b in batches)))
+    made = {s for batches in machines for b in batches for s in b}
+    parts += [tuple(s for s in have if s not in made), tuple(have)]
     return [p for p in dict.fromkeys(parts) if p]
 
 
-def seed_batches(path: str) -> tuple[tuple, tuple]:
-    """``groups`` and ``others`` for ``seed_parts`` from a machines file (a list of ``{cpu, batches}``
-    entries, the CPU type that made each batch of seeds): the first entry's batches are the groups,
-    every later entry's batches the others."""
+def seed_batches(path: str) -> tuple[tuple, ...]:
+    """``machines`` for ``seed_parts`` from a machines file: a list of ``{cpu, batches}`` entries,
+    the CPU type that made each batch of seeds."""
     try:
         entries = OmegaConf.to_container(OmegaConf.load(path))
-        batches = [tuple(tuple(int(s) for s in b) for b in e["batches"]) for e in entries]
+        return tuple(tuple(tuple(int(s) for s in b) for b in e["batches"]) for e in entries)
     except (OSError, KeyError, TypeError, ValueError) as e:
         raise SystemExit(f"{path}: not a list of {{cpu, batches: [[seed, ...], ...]}} entries ({e}); fix the file")
-    return (batches[0] if batches else ()), tuple(b for bs in batches[1:] for b in bs)
 
 
 def mean_ci(values: list) -> tuple[float, float | None]:
