@@ -249,3 +249,19 @@ def test_seeds_to_resolve_is_the_first_t_interval_narrower_than_the_gap():
     assert seeds_to_resolve(1.0, 0.0) is None                    # a gap of 0 is never resolved
     from drif.report import t975
     assert t975(20) == 2.086 and abs(t975(30) - 2.042) < 1e-3 and abs(t975(120) - 1.980) < 1e-3
+
+
+def test_the_sweep_driver_stops_at_the_next_occurrence_of_its_time():
+    """results/sweep_from_nothing/drive.py --stop-at HH:MM: a time already past today is
+    tomorrow's (a sweep started at 23:46 with --stop-at 01:45 used to stop before its first run)."""
+    import datetime as dt
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("drive", os.path.join(ROOT, "results", "sweep_from_nothing", "drive.py"))
+    drive = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(drive)
+    now = dt.datetime(2026, 12, 21, 23, 46, 52, tzinfo=dt.timezone.utc)
+    assert drive.deadline_at("01:45", now) == dt.datetime(2026, 12, 22, 1, 45, tzinfo=dt.timezone.utc)
+    assert drive.deadline_at("23:50", now) == dt.datetime(2026, 12, 21, 23, 50, tzinfo=dt.timezone.utc)
+    with pytest.raises(SystemExit, match="HH:MM"):
+        drive.deadline_at("1745", now)
+    assert drive.cpu_name()                                     # the model name, with family and model on x86

@@ -39,14 +39,33 @@ SEEDS = (0, 1, 2)
 
 
 def cpu_name() -> str:
+    """The first processor's model name, with its x86 family and model where /proc/cpuinfo has
+    them ("AMD EPYC" alone names two CPU types that train apart: ../cpu_type/)."""
+    fields = {}
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                if not line.strip():
+                    break
+                key, _, value = line.partition(":")
+                fields.setdefault(key.strip(), value.strip())
     except OSError:
         pass
-    return platform.processor() or "unknown"
+    name = fields.get("model name") or platform.processor() or "unknown"
+    if "cpu family" in fields and "model" in fields:
+        name += f", family {fields['cpu family']} model {fields['model']}"
+    return name
+
+
+def deadline_at(hhmm: str, now: dt.datetime) -> dt.datetime:
+    """The next time of day ``hhmm`` (UTC) from ``now``: tomorrow's where today's has passed, so a
+    sweep started before midnight with ``--stop-at 01:30`` runs until then."""
+    try:
+        h, m = (int(x) for x in hhmm.split(":"))
+        at = now.replace(hour=h, minute=m, second=0, microsecond=0)
+    except ValueError:
+        sys.exit(f"--stop-at {hhmm!r}: give a UTC time of day as HH:MM, e.g. --stop-at 15:25")
+    return at if at > now else at + dt.timedelta(days=1)
 
 
 def jobs(names=None, seeds=SEEDS, by_seed: bool = False) -> list[tuple[str, int]]:
@@ -66,7 +85,7 @@ def finished(folder: str, name: str, seed: int) -> bool:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--stop-at", help="HH:MM UTC today: start no run after it")
+    ap.add_argument("--stop-at", help="HH:MM UTC: start no run after its next occurrence")
     ap.add_argument("--folder", default=HERE, help="the sweep's folder (runs, logs, jobs.csv); its cache is cache/<its name>")
     ap.add_argument("--cache", help="the cache to use instead of cache/<the folder's name>")
     ap.add_argument("--ablations", help="comma-separated variants (default: every conf/ablation/*.yaml)")
@@ -79,9 +98,9 @@ def main():
     todo = jobs(a.ablations.split(",") if a.ablations else None, [int(x) for x in a.seeds.split(",")], a.by_seed)
     deadline = None
     if a.stop_at:
-        h, m = (int(x) for x in a.stop_at.split(":"))
-        now = dt.datetime.now(dt.timezone.utc)
-        deadline = now.replace(hour=h, minute=m, second=0, microsecond=0).timestamp()
+        at = deadline_at(a.stop_at, dt.datetime.now(dt.timezone.utc))
+        print(f"starting no run after {at:%Y-%m-%d %H:%M} UTC", flush=True)
+        deadline = at.timestamp()
     os.makedirs(os.path.join(folder, "logs"), exist_ok=True)
     table = os.path.join(folder, "jobs.csv")
     fields = ["name", "seed", "start_utc", "end_utc", "process_s", "rc", "cpu", "pythonpath"]
