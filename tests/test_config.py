@@ -106,7 +106,7 @@ def test_the_more_seeds_runs_are_what_the_default_commands_compose():
     ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside: the same recipe
     as results/runs/, another seed."""
     from drif.run import config_diff
-    assert len(MORE_SEEDS) == 24                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5; drif, tfpp: 6-11
+    assert len(MORE_SEEDS) == 30                               # drif, drif_single, tfpp, tfpp_single: seeds 3-5 and 9-11; drif, tfpp: 6-8
     for saved in MORE_SEEDS:
         name, seed, made = _made(saved)
         assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
@@ -125,6 +125,21 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
         name, seed, made = _made(saved)
         assert os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
+
+
+ONRAMP = _saved_configs(os.path.join("onramp_lead", "runs"))
+
+
+@pytest.mark.skipif(not ONRAMP, reason="no onramp_lead runs in this checkout")
+def test_the_onramp_lead_runs_are_drif_with_the_wide_heads():
+    """results/onramp_lead/runs/ holds `drif` with ``dense_heads=wide`` at the seeds whose
+    narrow-head run is in results/more_seeds/: what its README's command composes, paths aside."""
+    from drif.run import config_diff
+    assert len(ONRAMP) == 3                                    # seeds 9-11
+    for saved in ONRAMP:
+        name, seed, made = _made(saved)
+        assert name == "drif" and os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml"))
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == {}, saved
 
 
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
