@@ -8,7 +8,8 @@
 ``cache/<the folder's name>`` unless ``--cache`` names another. ``--ablations`` and ``--seeds``
 run a part of the sweep or more seeds (``--by-seed``: seeds outer, so each seed's variants are
 made together), e.g. ``--folder results/more_seeds --cache cache/sweep_narrow_heads --ablations
-drif,tfpp --seeds 3,4,5 --by-seed``.
+drif,tfpp --seeds 3,4,5 --by-seed``; ``--set KEY=VALUE`` adds an override to every run (e.g.
+``--set dense_heads=wide``, ../onramp_lead/).
 
 Each run is ``python -m drif.run +ablation=<name> seed=<s> paths.cache=cache/<folder name>
 paths.results=<folder> progress=false``: the sweep's own cache, so nothing built before is
@@ -91,6 +92,8 @@ def main():
     ap.add_argument("--ablations", help="comma-separated variants (default: every conf/ablation/*.yaml)")
     ap.add_argument("--seeds", default=",".join(map(str, SEEDS)), help="comma-separated seeds (default: 0,1,2)")
     ap.add_argument("--by-seed", action="store_true", help="seeds outer: each seed's variants one after another")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a Hydra override added to every run (repeatable), e.g. --set dense_heads=wide")
     a = ap.parse_args()
     folder = os.path.abspath(a.folder)
     results = os.path.relpath(folder, ROOT)
@@ -112,7 +115,7 @@ def main():
             print(f"stopping before {name} seed {seed} (STOP file or --stop-at)", flush=True)
             return
         cmd = [sys.executable, "-m", "drif.run", f"+ablation={name}", f"seed={seed}", f"paths.cache={cache}",
-               f"paths.results={results}", "progress=false"]
+               f"paths.results={results}", "progress=false", *a.set]
         start = time.time()
         print(f"{dt.datetime.now(dt.timezone.utc):%H:%M:%S} {name} seed {seed}: {' '.join(cmd[1:])}", flush=True)
         with open(os.path.join(folder, "logs", f"{name}_seed{seed}.log"), "a") as log:
