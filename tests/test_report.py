@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from drif.report import mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md
+from drif.report import mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md, write_blocks
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -265,3 +265,16 @@ def test_the_sweep_driver_stops_at_the_next_occurrence_of_its_time():
     with pytest.raises(SystemExit, match="HH:MM"):
         drive.deadline_at("1745", now)
     assert drive.cpu_name()                                     # the model name, with family and model on x86
+
+
+def test_write_blocks_writes_between_markers_and_names_a_missing_pair(tmp_path, capsys):
+    """The compare scripts' README blocks: each written and printed in turn; a block without its
+    markers, or no README, exits with a line naming them (two scripts used to skip it silently)."""
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- a:start -->\nold\n<!-- a:end -->\nend\n")
+    with pytest.raises(SystemExit, match="<!-- b:start -->"):
+        write_blocks(str(readme), (("a", "new"), ("b", "never")))
+    assert readme.read_text() == "intro\n<!-- a:start -->\nnew\n<!-- a:end -->\nend\n"
+    assert "new" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="missing.md"):
+        write_blocks(str(tmp_path / "missing.md"), (("a", "x"),))

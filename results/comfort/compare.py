@@ -33,7 +33,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 from omegaconf import OmegaConf  # noqa: E402
 
 from drif.report import (LOWER_IS_BETTER, RULE_ROWS, load_runs, merge_runs, paired_stats,  # noqa: E402
-                         route_differences, seed_batches, seed_parts, table1_md, write_block)
+                         route_differences, seed_batches, seed_parts, table1_md, write_blocks)
 
 ROWS = ("drif", "tfpp", "drif_single", "tfpp_single")
 #: preset (conf/smooth/<preset>.yaml) -> the name of its runs here; "bounds" ran first, as "<row>_smooth"
@@ -161,12 +161,9 @@ def main():
     if not pp:
         sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")
     readme = os.path.join(HERE, "README.md")
-    for block, text in (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
-                        ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth)),
-                        ("table1_all", table1_with_limits(base, smooth, seeds=None))):
-        if not write_block(readme, block, text):
-            sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
-        print(text + "\n")
+    write_blocks(readme, (("validation", validation_table(val)), ("runs", runs_table(pp)), ("pairs", diff_table(pp)),
+                          ("rows", rows_table(pp)), ("table1", table1_with_limits(base, smooth)),
+                          ("table1_all", table1_with_limits(base, smooth, seeds=None))))
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, paired_cells, write_block  # noqa: E402
+from drif.report import load_runs, paired_cells, write_blocks  # noqa: E402
 
 PRE, CUR, XEON = "drif (EPYC, before f6a1bb3)", "drif (EPYC, current)", "drif (Xeon)"
 
@@ -117,10 +117,8 @@ def main():
             CUR: recipe["drif"],
             XEON: load_runs(HERE)["drif"]}
     readme = os.path.join(HERE, "README.md")
-    for block, text in (("runs", runs_table(sets)), ("controls", controls_table(sets)),
-                        ("xeon_rows", xeon_rows_table(recipe, sets)), ("narrow", narrow_table())):
-        write_block(readme, block, text)
-        print(text + "\n")
+    write_blocks(readme, (("runs", runs_table(sets)), ("controls", controls_table(sets)),
+                          ("xeon_rows", xeon_rows_table(recipe, sets)), ("narrow", narrow_table())))
 
 
 if __name__ == "__main__":

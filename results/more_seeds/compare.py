@@ -24,7 +24,7 @@ sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_batches, seed_parts,  # noqa: E402
-                         table1_md, write_block)
+                         table1_md, write_blocks)
 
 #: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
 PAIRS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"))
@@ -82,10 +82,7 @@ def main():
     readme = os.path.join(HERE, "README.md")
     t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../runs/, 3 and up from runs/ here)",
                    os.path.join(HERE, "..", "..", "ablations"))
-    for block, text in (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)):
-        if not write_block(readme, block, text):
-            sys.exit(f"{readme}: no '<!-- {block}:start -->' / '<!-- {block}:end -->' markers; add them")
-        print(text + "\n")
+    write_blocks(readme, (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)))
 
 
 if __name__ == "__main__":

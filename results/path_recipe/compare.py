@@ -18,7 +18,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, paired, write_block  # noqa: E402
+from drif.report import load_runs, paired, write_blocks  # noqa: E402
 
 
 def table() -> str:
@@ -43,9 +43,7 @@ def table() -> str:
 
 
 def main():
-    text = table()
-    write_block(os.path.join(HERE, "README.md"), "compare", text)
-    print(text)
+    write_blocks(os.path.join(HERE, "README.md"), (("compare", table()),))
 
 
 if __name__ == "__main__":

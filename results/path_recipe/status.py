@@ -17,7 +17,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, wall_times, write_block  # noqa: E402
+from drif.report import load_runs, wall_times, write_blocks  # noqa: E402
 
 LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single", "wo_static", "wo_risk", "r3", "r1_r2", "absolute", "stage2_aux")
 RULE = ("expert", "sanity_stop", "sanity_cruise")
@@ -31,9 +31,7 @@ def table(runs) -> str:
 
 
 def main():
-    text = table(load_runs(os.path.join(HERE, "..", "wide_heads_recipe")))
-    write_block(os.path.join(HERE, "README.md"), "status", text)
-    print(text)
+    write_blocks(os.path.join(HERE, "README.md"), (("status", table(load_runs(os.path.join(HERE, "..", "wide_heads_recipe")))),))
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import RULE_ROWS, load_runs, paired_cells, sweep_projection, wall_times, write_block  # noqa: E402
+from drif.report import RULE_ROWS, load_runs, paired_cells, sweep_projection, wall_times, write_blocks  # noqa: E402
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..", "wide_heads_recipe")
@@ -140,10 +140,7 @@ def main():
                           ["While the sweep is unfinished, the report's projection from the medians of the runs "
                            "here (only a projection: it stands in for the runs not made yet):",
                            sweep_projection(runs, set(runs))]))
-    readme = os.path.join(folder, "README.md")
-    if not (os.path.exists(readme) and write_block(readme, "status", text)):
-        sys.exit(f"{readme}: no '<!-- status:start -->' / '<!-- status:end -->' markers to write the status between; add them")
-    print(text)
+    write_blocks(os.path.join(folder, "README.md"), (("status", text),))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "sweep_from_nothing")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, mean_ci, per_route, write_block  # noqa: E402
+from drif.report import load_runs, mean_ci, per_route, write_blocks  # noqa: E402
 from status import hashed_apart  # noqa: E402  (the sweep status script: which runs were made with another recipe)
 
 
@@ -70,11 +70,7 @@ def main():
                     help="the folder whose runs/ holds the wide heads' runs (default: results/wide_heads_recipe)")
     a = ap.parse_args()
     here, committed = load_runs(os.path.abspath(a.here)), load_runs(os.path.abspath(a.committed))
-    text = table(units(here, committed), here)
-    readme = os.path.join(HERE, "README.md")
-    if not write_block(readme, "by_scenario", text):
-        sys.exit(f"{readme}: no '<!-- by_scenario:start -->' / '<!-- by_scenario:end -->' markers; add them")
-    print(text)
+    write_blocks(os.path.join(HERE, "README.md"), (("by_scenario", table(units(here, committed), here)),))
 
 
 if __name__ == "__main__":

@@ -289,6 +289,16 @@ def write_block(readme: str, name: str, body: str) -> bool:
     return True
 
 
+def write_blocks(readme: str, blocks) -> None:
+    """Write each ``(name, body)`` of ``blocks`` into ``readme`` (``write_block``) and print it; a
+    readme or a pair of markers missing exits with a one-line error that names them (the blocks
+    before it are written). For the results folders' compare scripts."""
+    for name, body in blocks:
+        if not (os.path.exists(readme) and write_block(readme, name, body)):
+            raise SystemExit(f"{readme}: no '<!-- {name}:start -->' / '<!-- {name}:end -->' markers; add them")
+        print(body + "\n")
+
+
 def bar_chart(table, columns, title, path):
     import matplotlib
     matplotlib.use("Agg")
