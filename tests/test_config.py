@@ -156,9 +156,9 @@ def test_the_comfort_commands_find_every_committed_comfort_run():
     """Each run of results/comfort/ is what its README's command composes today (the validation's
     last candidate is the comfort preset), so the commands find them and skip."""
     from drif.run import config_diff
-    # bounds: drif 0-2; comfort: the four learned rows of Table I 0-2, all four 3-5, drif, tfpp 6-11;
-    # 5 candidates x 2
-    assert len(COMFORT) == 3 + 12 + 12 + 12 + 10
+    # bounds: drif 0-2; comfort: the four learned rows of Table I 0-2, all four 3-5, drif, tfpp 6-11,
+    # drif_single, tfpp_single 9-11; 5 candidates x 2
+    assert len(COMFORT) == 3 + 12 + 12 + 12 + 6 + 10
     for saved in COMFORT:
         name, seed, made = _made(saved)
         row, preset = name.rsplit("_", 1) if not name.startswith("val_") else ("drif", name)
