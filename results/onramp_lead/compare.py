@@ -24,7 +24,7 @@ from drif.report import load_runs, mean_ci, paired_stats, route_differences, wri
 
 #: seed -> (folder of the narrow run, folder of the wide run), each holding runs/drif/seed_<s>
 SOURCES = {**{s: ("", "wide_heads_recipe") for s in (0, 1, 2)}, **{s: ("more_seeds", "onramp_lead") for s in (9, 10, 11)}}
-OLD, NEW = (0, 1, 2), (9, 10, 11)
+NEW = (9, 10, 11)      # the seeds the test added; 0-2 are the lead's own
 
 
 def load() -> dict:
@@ -42,8 +42,10 @@ def load() -> dict:
 
 
 def interval(values: list) -> str:
+    if not values:
+        return "--"
     m, ci = mean_ci(values)
-    return "--" if not values else f"{m:+.1f}" + (f" ± {ci:.1f}" if ci is not None else "")
+    return f"{m:+.1f}" + (f" ± {ci:.1f}" if ci is not None else "")
 
 
 def table(pairs: dict) -> str:
@@ -70,7 +72,7 @@ def table(pairs: dict) -> str:
             continue
         runs = {"narrow": {s: pairs[s]["narrow"] for s in part}, "wide": {s: pairs[s]["wide"] for s in part}}
         diffs, per_seed = route_differences(runs, "narrow", "wide", "DS")
-        m, ci, _, n = paired_stats(diffs, per_seed)
+        m, ci, _, _ = paired_stats(diffs, per_seed)
         out.append(f"- {label} ({','.join(map(str, part))}): DS narrow − wide {m:+.2f} ± {ci:.2f} "
                    f"(per seed {', '.join(f'{d:+.2f}' for d in per_seed)})")
     return "\n".join(out)
