@@ -127,19 +127,25 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
-ONRAMP = _saved_configs(os.path.join("onramp_lead", "runs"))
+#: results/<folder>/ -> the override its README's command adds to `drif` and the seeds it made,
+#: each paired with the narrow-head 2-epoch run of the same seed in results/more_seeds/
+CONTROLS = {"onramp_lead": ("dense_heads=wide", (9, 10, 11)), "stage2_epochs": ("scale.stage2_epochs=4", (9, 10, 11))}
 
 
-@pytest.mark.skipif(not ONRAMP, reason="no onramp_lead runs in this checkout")
-def test_the_onramp_lead_runs_are_drif_with_the_wide_heads():
-    """results/onramp_lead/runs/ holds `drif` with ``dense_heads=wide`` at the seeds whose
-    narrow-head run is in results/more_seeds/: what its README's command composes, paths aside."""
+@pytest.mark.parametrize("folder", sorted(CONTROLS))
+def test_the_control_runs_are_drif_with_their_one_override(folder):
+    """results/onramp_lead/ and results/stage2_epochs/ hold `drif` with one override at seeds
+    whose default run is in results/more_seeds/: what their README's command composes, paths aside."""
     from drif.run import config_diff
-    assert len(ONRAMP) == 3                                    # seeds 9-11
-    for saved in ONRAMP:
+    saved_all = _saved_configs(os.path.join(folder, "runs"))
+    if not saved_all:
+        pytest.skip(f"no {folder} runs in this checkout")
+    override, seeds = CONTROLS[folder]
+    assert sorted(int(_made(p)[1]) for p in saved_all) == list(seeds)
+    for saved in saved_all:
         name, seed, made = _made(saved)
         assert name == "drif" and os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml"))
-        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "dense_heads=wide")) == {}, saved
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", override)) == {}, saved
 
 
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
