@@ -41,7 +41,7 @@ SEEDS = (0, 1, 2)
 
 def cpu_name() -> str:
     """The first processor's model name, with its x86 family and model where /proc/cpuinfo has
-    them ("AMD EPYC" alone names two CPU types that train apart: ../cpu_type/)."""
+    them ("AMD EPYC" alone names two CPU types, whose closed loops differ on a few routes: ../cpu_type/)."""
     fields = {}
     try:
         with open("/proc/cpuinfo") as f:

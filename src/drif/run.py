@@ -259,7 +259,8 @@ def cpu_level() -> dict:
     except OSError:
         pass
     model = info.get("model name")
-    # "AMD EPYC" names CPU types that train other weights (family 25 model 17, family 26 model 2)
+    # "AMD EPYC" names more than one CPU type (family 25 model 17, family 26 model 2): they train the
+    # same checkpoints, but 3-5 of 220 routes drove otherwise (results/cpu_type/, block narrow)
     ident = {k: info[k] for k in ("vendor_id", "cpu family", "model", "stepping") if k in info} or None
     import torch
     from drif import ALLOCATOR_ENV, MALLOC, NUMERICS_ENV
