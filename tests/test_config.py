@@ -127,25 +127,35 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
-#: results/<folder>/ -> the override its README's command adds to `drif` and the seeds it made,
-#: each paired with the narrow-head 2-epoch run of the same seed in results/more_seeds/
-CONTROLS = {"onramp_lead": ("dense_heads=wide", (9, 10, 11)), "stage2_epochs": ("scale.stage2_epochs=4", (9, 10, 11))}
+#: results/<folder>/ -> the override its README's commands add to a row and the seeds they made
+#: of each row, each paired with the narrow-head 2-epoch run of the same row and seed
+#: (results/runs/ for the default's seeds 0-2, results/more_seeds/ for 3 and up)
+CONTROLS = {"onramp_lead": ("dense_heads=wide", {"drif": (9, 10, 11)}),
+            "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (9, 10, 11)})}
 
 
 @pytest.mark.parametrize("folder", sorted(CONTROLS))
-def test_the_control_runs_are_drif_with_their_one_override(folder):
-    """results/onramp_lead/ and results/stage2_epochs/ hold `drif` with one override at seeds
-    whose default run is in results/more_seeds/: what their README's command composes, paths aside."""
+def test_the_control_runs_are_default_rows_with_one_override(folder):
+    """results/onramp_lead/ and results/stage2_epochs/ hold rows with one override at seeds
+    whose default run is committed: what their README's command composes, paths aside, and
+    started from the same stage-1 bytes as that run (the digest in run.json), so each seed pairs."""
     from drif.run import config_diff
     saved_all = _saved_configs(os.path.join(folder, "runs"))
     if not saved_all:
         pytest.skip(f"no {folder} runs in this checkout")
     override, seeds = CONTROLS[folder]
-    assert sorted(int(_made(p)[1]) for p in saved_all) == list(seeds)
+    made_seeds: dict = {}
+    for p in saved_all:
+        made_seeds.setdefault(_made(p)[0], []).append(int(_made(p)[1]))
+    assert {row: tuple(sorted(s)) for row, s in made_seeds.items()} == seeds
     for saved in saved_all:
         name, seed, made = _made(saved)
-        assert name == "drif" and os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml"))
+        partner = ("results",) if int(seed) <= 2 else ("results", "more_seeds")
+        assert os.path.exists(os.path.join(ROOT, *partner, "runs", name, f"seed_{seed}", "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", override)) == {}, saved
+        digests = [json.load(open(os.path.join(d, "run.json")))["provenance"]["checkpoint_sha256"]["stage1"]
+                   for d in (os.path.dirname(saved), os.path.join(ROOT, *partner, "runs", name, f"seed_{seed}"))]
+        assert digests[0] == digests[1], f"{saved}: stage 2 did not start from its partner's stage 1"
 
 
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))

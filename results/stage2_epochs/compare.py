@@ -1,11 +1,15 @@
-"""Twice the stage-2 epochs: `drif` with ``scale.stage2_epochs=4`` against the default's 2 (no simulation).
+"""Twice the stage-2 epochs: ``scale.stage2_epochs=4`` against the default's 2, for `drif` and `tfpp` (no simulation).
 
-    python results/stage2_epochs/compare.py      # prints the block and writes it into README.md
+    python results/stage2_epochs/compare.py      # prints the blocks and writes them into README.md
 
-The 2-epoch runs are ../more_seeds/runs/drif/seed_<s>; the 4-epoch runs are runs/drif/seed_<s>
-here, the same seeds, reusing the same stage-1 checkpoint, so each seed is one paired unit.
-Per seed: the validation metrics stage 2 ended with, the stage-2 wall time and DS, SR, CRoute;
-then 4 − 2 epochs paired per route over the seeds (drif.report's claims statistics).
+The 2-epoch runs are ../runs/<row>/seed_<s> (the default sweep's seeds 0-2) and
+../more_seeds/runs/<row>/seed_<s> (seeds 3 and up); the 4-epoch runs are runs/<row>/seed_<s> here.
+A seed is one paired unit when both runs start stage 2 from the same stage-1 bytes (the digest in
+run.json); a pair that does not exits with the seed named.
+Per row and seed: the validation metrics stage 2 ended with ("--" for a head the row has not),
+the stage-2 wall time and DS, SR, CRoute; then 4 − 2 epochs paired per route over the seeds
+(drif.report's claims statistics); then `drif` − `tfpp` at each number of epochs, over the seeds
+where both rows have both.
 """
 import os
 import sys
@@ -14,10 +18,20 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import LOWER_IS_BETTER, load_runs, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import LOWER_IS_BETTER, load_runs, merge_runs, paired_stats, route_differences, write_blocks  # noqa: E402
 
 VAL = ("ADE", "FDE", "path_ADE", "mIoU", "pair_acc")       # stage 2's validation metrics (provenance)
 METRICS = ("DS", "SR", "CRoute")
+ROWS = ("drif", "tfpp")
+BLOCK = {"drif": "compare", "tfpp": "tfpp"}                 # README block per row (drif's kept its first name)
+
+
+def stats_line(label: str, runs: dict, better: str, worse: str, metric: str) -> str:
+    diffs, per_seed = route_differences(runs, better, worse, metric)
+    mean, ci, _, _ = paired_stats(diffs, per_seed)
+    sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
+    return (f"- {label}{metric}{sign}: {mean:+.2f} ± {ci:.2f} (per seed {', '.join(f'{d:+.2f}' for d in per_seed)}; "
+            f"{'resolved' if abs(mean) > ci else 'not resolved'})")
 
 
 def table(short: dict, long: dict) -> str:
@@ -27,24 +41,43 @@ def table(short: dict, long: dict) -> str:
     for s in seeds:
         for epochs, run in ((2, short[s]), (4, long[s])):
             p = run["provenance"]
-            out.append(f"| {s} | {epochs} | " + " | ".join(f"{p['val_metrics'][k]:.3f}" for k in VAL)
+            val = [f"{p['val_metrics'][k]:.3f}" if k in p["val_metrics"] else "--" for k in VAL]
+            out.append(f"| {s} | {epochs} | " + " | ".join(val)
                        + f" | {p['wall_time_s']['stage2']:.0f} | " + " | ".join(f"{run['metrics'][m]:.2f}" for m in METRICS) + " |")
     out += ["", f"**4 − 2 epochs**, paired per route over seeds {','.join(map(str, seeds))} (fewer collision routes is +):", ""]
-    for m in METRICS:
-        diffs, per_seed = route_differences({"long": long, "short": short}, "long", "short", m)
-        mean, ci, _, _ = paired_stats(diffs, per_seed)
-        sign = " (fewer is +)" if m in LOWER_IS_BETTER else ""
-        out.append(f"- {m}{sign}: {mean:+.2f} ± {ci:.2f} (per seed {', '.join(f'{d:+.2f}' for d in per_seed)}; "
-                   f"{'resolved' if abs(mean) > ci else 'not resolved'})")
+    out += [stats_line("", {"long": long, "short": short}, "long", "short", m) for m in METRICS]
+    return "\n".join(out)
+
+
+def gap(short: dict, long: dict) -> str:
+    """`drif` − `tfpp` at 2 and at 4 epochs, over the seeds where both rows have both."""
+    seeds = sorted(set(short["drif"]) & set(short["tfpp"]) & set(long["drif"]) & set(long["tfpp"]))
+    if not seeds:
+        return "(no seed has both rows at both numbers of epochs yet)"
+    out = [f"**`drif` − `tfpp`**, paired per route over seeds {','.join(map(str, seeds))} (fewer collision routes is +):", ""]
+    for epochs, runs in ((2, short), (4, long)):
+        sub = {row: {s: runs[row][s] for s in seeds} for row in ("drif", "tfpp")}
+        out += [stats_line(f"{epochs} epochs, ", sub, "drif", "tfpp", m) for m in METRICS]
     return "\n".join(out)
 
 
 def main():
-    short = load_runs(os.path.join(HERE, "..", "more_seeds")).get("drif", {})
-    long = load_runs(HERE).get("drif", {})
-    if not set(short) & set(long):
-        sys.exit("no seed has both a 2-epoch and a 4-epoch drif run; make the 4-epoch ones with the command in README.md")
-    write_blocks(os.path.join(HERE, "README.md"), (("compare", table(short, long)),))
+    short = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
+    long = load_runs(HERE)
+    blocks = []
+    for row in ROWS:
+        pairs = sorted(set(short.get(row, {})) & set(long.get(row, {})))
+        for s in pairs:
+            a, b = (r[row][s]["provenance"]["checkpoint_sha256"]["stage1"] for r in (short, long))
+            if a != b:
+                sys.exit(f"{row} seed {s}: the 4-epoch run's stage 1 ({b}) is not its 2-epoch partner's ({a}); it is no paired unit")
+        if pairs:
+            blocks.append((BLOCK[row], table(short[row], long[row])))
+    if not blocks:
+        sys.exit("no seed has both a 2-epoch and a 4-epoch run; make the 4-epoch ones with the commands in README.md")
+    if all(row in long for row in ROWS):
+        blocks.append(("gap", gap(short, long)))
+    write_blocks(os.path.join(HERE, "README.md"), blocks)
 
 
 if __name__ == "__main__":
