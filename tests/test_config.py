@@ -131,7 +131,7 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
 #: of each row, each paired with the narrow-head 2-epoch run of the same row and seed
 #: (results/runs/ for the default's seeds 0-2, results/more_seeds/ for 3 and up)
 CONTROLS = {"onramp_lead": ("dense_heads=wide", {"drif": (9, 10, 11)}),
-            "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (9, 10, 11)})}
+            "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (0, 1, 2, 9, 10, 11)})}
 
 
 @pytest.mark.parametrize("folder", sorted(CONTROLS))
