@@ -53,6 +53,12 @@ def _saved_configs(folder):
     return sorted(glob.glob(os.path.join(ROOT, "results", folder, "*", "seed_*", "config.yaml")))
 
 
+def _default_run(name, seed):
+    """The default's committed run of a row and seed, relative to the root: results/runs/ holds
+    seeds 0-2, results/more_seeds/runs/ 3 and up."""
+    return f"{'results' if int(seed) <= 2 else 'results/more_seeds'}/runs/{name}/seed_{seed}"
+
+
 def _made(saved):
     """A saved run config's variant, seed and settings."""
     from omegaconf import OmegaConf
@@ -144,17 +150,17 @@ def test_the_control_runs_are_default_rows_with_one_override(folder):
     if not saved_all:
         pytest.skip(f"no {folder} runs in this checkout")
     override, seeds = CONTROLS[folder]
+    made_all = [_made(p) for p in saved_all]
     made_seeds: dict = {}
-    for p in saved_all:
-        made_seeds.setdefault(_made(p)[0], []).append(int(_made(p)[1]))
+    for name, seed, _ in made_all:
+        made_seeds.setdefault(name, []).append(int(seed))
     assert {row: tuple(sorted(s)) for row, s in made_seeds.items()} == seeds
-    for saved in saved_all:
-        name, seed, made = _made(saved)
-        partner = ("results",) if int(seed) <= 2 else ("results", "more_seeds")
-        assert os.path.exists(os.path.join(ROOT, *partner, "runs", name, f"seed_{seed}", "config.yaml")), saved
+    for saved, (name, seed, made) in zip(saved_all, made_all):
+        partner = os.path.join(ROOT, _default_run(name, seed))
+        assert os.path.exists(os.path.join(partner, "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", override)) == {}, saved
         digests = [json.load(open(os.path.join(d, "run.json")))["provenance"]["checkpoint_sha256"]["stage1"]
-                   for d in (os.path.dirname(saved), os.path.join(ROOT, *partner, "runs", name, f"seed_{seed}"))]
+                   for d in (os.path.dirname(saved), partner)]
         assert digests[0] == digests[1], f"{saved}: stage 2 did not start from its partner's stage 1"
 
 
@@ -178,8 +184,7 @@ def test_the_comfort_commands_find_every_committed_comfort_run():
     for saved in COMFORT:
         name, seed, made = _made(saved)
         row, preset = name.rsplit("_", 1) if not name.startswith("val_") else ("drif", name)
-        folder = "results" if int(seed) <= 2 else "results/more_seeds"      # the default's seeds; more_seeds' 3 and up
-        ck = f"{folder}/runs/{row}/seed_{seed}/checkpoints/final.pt"
+        ck = f"{_default_run(row, seed)}/checkpoints/final.pt"
         suite = ("bench.seed=7", "bench.n_routes=44") if name.startswith("val_") else ()
         composed = _compose(f"+ablation={row}", f"seed={seed}", f"agent.checkpoint={ck}", f"name={name}",
                             *COMFORT_COMMANDS[preset], *suite)
