@@ -11,6 +11,9 @@ the stage-2 wall time and DS, SR, CRoute; then 4 − 2 epochs paired per route o
 (drif.report's claims statistics); then `drif` − `tfpp` at each number of epochs, over the seeds
 where both rows have both.
 """
+import csv
+import glob
+import json
 import os
 import sys
 
@@ -61,6 +64,33 @@ def gap(short: dict, long: dict) -> str:
     return "\n".join(out)
 
 
+def cost(short: dict, long: dict) -> str:
+    """The prose figures of README's Found, from the runs: `drif`'s DS spread at 2 and 4 epochs,
+    how validation ADE tracks DS, and stage 2's time ratio applied to the measured sweep."""
+    import numpy as np
+    seeds = sorted(set(short) & set(long))
+    ds = {e: [r[s]["metrics"]["DS"] for s in seeds] for e, r in ((2, short), (4, long))}
+    sd = {e: float(np.std(v, ddof=1)) for e, v in ds.items()}
+    ade = {e: [r[s]["provenance"]["val_metrics"]["ADE"] for s in seeds] for e, r in ((2, short), (4, long))}
+    ratio = [long[s]["provenance"]["wall_time_s"]["stage2"] / short[s]["provenance"]["wall_time_s"]["stage2"] for s in seeds]
+    with open(os.path.join(HERE, "..", "sweep_narrow_heads", "jobs.csv")) as f:
+        sweep = sum(float(row["process_s"]) for row in csv.DictReader(f))
+    stage2 = 0.0
+    for p in glob.glob(os.path.join(HERE, "..", "runs", "*", "seed_*", "run.json")):
+        with open(p) as f:
+            stage2 += json.load(f)["provenance"]["wall_time_s"].get("stage2", 0.0)
+    r = float(np.median(ratio))
+    return "\n".join([
+        f"**`drif`, seeds {','.join(map(str, seeds))}:**", "",
+        f"- DS mean {np.mean(ds[2]):.2f} / {np.mean(ds[4]):.2f}, sd {sd[2]:.2f} / {sd[4]:.2f} at 2 / 4 epochs "
+        f"(variance ratio {max(sd.values()) ** 2 / min(sd.values()) ** 2:.1f})",
+        f"- validation ADE against DS over the {2 * len(seeds)} runs: correlation "
+        f"{np.corrcoef(ade[2] + ade[4], ds[2] + ds[4])[0, 1]:+.2f}; the change in ADE against the change in DS, "
+        f"seed by seed: {np.corrcoef(np.subtract(ade[4], ade[2]), np.subtract(ds[4], ds[2]))[0, 1]:+.2f}",
+        f"- stage 2 at 4 epochs takes {r:.2f}x the time (median; {min(ratio):.2f}-{max(ratio):.2f}x); the measured sweep "
+        f"({sweep:,.0f} s, stage 2 {stage2 / sweep:.0%} of it) at that ratio: {(sweep + stage2 * (r - 1)) / 3600:.1f} h"])
+
+
 def main():
     short = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
     long = load_runs(HERE)
@@ -77,6 +107,8 @@ def main():
         sys.exit("no seed has both a 2-epoch and a 4-epoch run; make the 4-epoch ones with the commands in README.md")
     if all(row in long for row in ROWS):
         blocks.append(("gap", gap(short, long)))
+    if "drif" in long:
+        blocks.append(("cost", cost(short["drif"], long["drif"])))
     write_blocks(os.path.join(HERE, "README.md"), blocks)
 
 
