@@ -493,6 +493,18 @@ def test_an_unknown_plan_decoder_fails_before_anything_runs():
     validate(_compose("scale=smoke", "model.heads.plan.decoder=gru"))
 
 
+def test_an_unknown_lr_schedule_fails_before_anything_runs_and_the_default_hashes_as_before():
+    from drif.pipeline import artifacts, _train_key
+    from drif.run import config_hash
+    with pytest.raises(ConfigError, match="train.stage2.schedule='linear': use one of epoch, step"):
+        validate(_compose("scale=smoke", "train.stage2.schedule=linear"))
+    step, plain = _compose("+ablation=drif", "train.stage2.schedule=step"), _compose("+ablation=drif")
+    validate(step)
+    assert "schedule" not in _train_key(plain)["stage2"]                    # "epoch" hashes as the key's absence
+    assert config_hash(step) != config_hash(plain) and _train_key(step)["stage2"]["schedule"] == "step"
+    assert artifacts(step)["stage1"] == artifacts(plain)["stage1"]          # stage 2's schedule: the same stage 1
+
+
 def test_recovery_data_is_its_own_dataset_and_stage1_and_leaves_the_default_alone():
     from drif.pipeline import artifacts
     from drif.run import config_hash

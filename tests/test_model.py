@@ -150,6 +150,33 @@ def test_resuming_with_a_changed_config_is_refused(tmp_path):
     assert bad.returncode != 0 and "refusing to resume" in bad.stderr
 
 
+def _lr_run(out, schedule, epochs=2):
+    torch.manual_seed(0)
+    model, mc = build_model(_cfg(), 10)
+    data = synthetic.items(12, 10, GRID)                                 # 3 batches of 4 an epoch
+    train_stage(2, model, data, data[:4], GRID, mc["heads"], dict(epochs=epochs, lr=1e-3, batch_size=4, schedule=schedule),
+                {"plan": 1, "map": 1, "risk": 1}, str(out), {"schedule": schedule}, "scratch" if not (out / "last.pt").exists()
+                else "resume", False, 0, "cpu", False)
+    return torch.load(out / "last.pt", weights_only=False)
+
+
+def test_the_step_schedule_decays_the_rate_to_zero_a_batch_at_a_time_and_resumes_to_the_same_weights(tmp_path):
+    per_epoch, per_step = _lr_run(tmp_path / "e", "epoch"), _lr_run(tmp_path / "s", "step")
+    assert per_epoch["sched"]["last_epoch"] == 2 and per_step["sched"]["last_epoch"] == 6
+    epoch_1 = torch.load(tmp_path / "e" / "epoch_001.pt", weights_only=False)
+    assert epoch_1["opt"]["param_groups"][0]["lr"] == pytest.approx(5e-4)   # epoch 2 of 2 trains at half the peak
+    assert per_step["opt"]["param_groups"][0]["lr"] == pytest.approx(0.0, abs=1e-12)
+    assert torch.load(tmp_path / "s" / "epoch_001.pt", weights_only=False)["opt"]["param_groups"][0]["lr"] == pytest.approx(5e-4)
+    run = tmp_path / "s"                                                  # stopped after epoch 1, then the same command
+    os.replace(run / "epoch_001.pt", run / "last.pt")
+    os.remove(run / "final.pt")
+    resumed = _lr_run(run, "step")
+    assert all(torch.equal(per_step["model"][k], resumed["model"][k]) for k in per_step["model"])
+    assert not all(torch.equal(per_step["model"][k], per_epoch["model"][k]) for k in per_step["model"])
+    with pytest.raises(ValueError, match="schedule='linear': use one of epoch, step"):
+        _lr_run(tmp_path / "x", "linear")
+
+
 DDP_SCRIPT = r'''
 import os, sys, torch
 sys.path[:0] = [{src!r}, {tests!r}]

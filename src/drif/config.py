@@ -112,6 +112,10 @@ class StageConfig:
     lr: float = 3e-4
     batch_size: int = 32
     weight_decay: float = 0.01
+    # the cosine learning-rate decay (drif.train.SCHEDULES): "epoch" steps it once an epoch (the
+    # committed runs: the last of 2 epochs trains at half the peak rate), "step" once a batch, so
+    # it reaches zero at the last batch
+    schedule: str = "epoch"
 
 
 @dataclass
@@ -177,7 +181,8 @@ ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": No
              "model.blind": None,
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
-             "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5}
+             "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5,
+             "train.stage1.schedule": "epoch", "train.stage2.schedule": "epoch"}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -63,6 +63,10 @@ def validate(cfg: DictConfig) -> None:
     if cfg.model.heads.plan.decoder not in PLAN_DECODERS:
         raise ConfigError(f"model.heads.plan.decoder={cfg.model.heads.plan.decoder!r}: use one of "
                           f"{', '.join(PLAN_DECODERS)}")
+    from drif.train import SCHEDULES
+    for stage in ("stage1", "stage2"):
+        if cfg.train[stage].schedule not in SCHEDULES:
+            raise ConfigError(f"train.{stage}.schedule={cfg.train[stage].schedule!r}: use one of {', '.join(SCHEDULES)}")
     from drif.sim.scenarios import SCENARIOS
     unknown = [s for s in (cfg.bench.scenarios or []) if s not in SCENARIOS]
     if unknown:

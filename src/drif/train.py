@@ -8,7 +8,8 @@ stage-1 checkpoint), ``resume`` (continue this run's own checkpoint; refused if 
 changed), or a path to a checkpoint to warm-start from. A checkpoint is written after every
 epoch into a folder that also holds the config; resuming replays the data order and RNG
 state, so on CPU a resumed run ends with the same weights as an uninterrupted one.
-Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
+The learning rate follows a cosine decay, stepped once an epoch or, with ``schedule: step``,
+once a batch (``SCHEDULES``). Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
 data-parallel (DistributedDataParallel).
 """
 from __future__ import annotations
@@ -25,6 +26,12 @@ from tqdm import tqdm
 
 from drif.augment import AugmentConfig, augment_frame
 from drif.losses import compute_losses, sample_map
+
+
+#: The cosine decay of the learning rate, from ``lr`` to 0 over the stage: stepped once an epoch
+#: ("epoch", the committed runs: epoch e of E trains at lr (1 + cos(pi e / E)) / 2) or once a batch
+#: ("step": it reaches 0 at the last batch).
+SCHEDULES = ("epoch", "step")
 
 
 # ------------------------------------------------------------------------------- helpers
@@ -171,7 +178,14 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     model.to(dev)
     opt = torch.optim.AdamW(model.parameters(), lr=opt_cfg["lr"], weight_decay=opt_cfg.get("weight_decay", 0.01))
     epochs = int(opt_cfg["epochs"])
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(epochs, 1))
+    bs = int(opt_cfg["batch_size"])
+    per_rank = (len(train_data) - len(train_data) % world) // world if world > 1 else len(train_data)
+    steps_per_epoch = (per_rank + bs - 1) // bs
+    schedule = opt_cfg.get("schedule", "epoch")
+    if schedule not in SCHEDULES:
+        raise ValueError(f"schedule={schedule!r}: use one of {', '.join(SCHEDULES)}")
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(
+        opt, T_max=max(epochs if schedule == "epoch" else epochs * steps_per_epoch, 1))
     start_epoch = 0
     if init_from == "resume":
         if not os.path.exists(last):
@@ -205,11 +219,10 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     aug = AugmentConfig(**augment) if (augment and stage == 2) else None
     amp = dev.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=amp)
-    bs = int(opt_cfg["batch_size"])
     writer = SummaryWriter(os.path.join(out_dir, "tb")) if rank == 0 else None
     csv_path = os.path.join(out_dir, "metrics.csv")
     metrics = {}
-    step = start_epoch * ((len(train_data) + bs - 1) // bs)
+    step = start_epoch * steps_per_epoch
     for epoch in range(start_epoch, epochs):
         g = np.random.default_rng([seed, stage, epoch])            # the data order is a function of the epoch
         order = g.permutation(len(train_data))
@@ -231,13 +244,17 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.scale(loss).backward()
             scaler.step(opt)
             scaler.update()
+            if schedule == "step":
+                sched.step()
             step += 1
             if rank == 0:
                 bar.set_postfix({n: f"{float(v.detach()):.3f}" for n, v in losses.items()})
                 if step % log_every == 0:
                     for n, v in losses.items():
                         writer.add_scalar(f"stage{stage}/loss_{n}", float(v.detach()), step)
-        sched.step()
+                    writer.add_scalar(f"stage{stage}/lr", opt.param_groups[0]["lr"], step)
+        if schedule == "epoch":
+            sched.step()
         if rank == 0:
             metrics = evaluate_model(model, val_data, grid, bs, dev, trained) if len(val_data) else {}
             row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v.detach()) for n, v in losses.items()}, **metrics}
