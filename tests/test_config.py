@@ -137,12 +137,13 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
 #: of each row, each paired with the narrow-head 2-epoch run of the same row and seed
 #: (results/runs/ for the default's seeds 0-2, results/more_seeds/ for 3 and up)
 CONTROLS = {"onramp_lead": ("dense_heads=wide", {"drif": (9, 10, 11)}),
-            "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (0, 1, 2, 9, 10, 11)})}
+            "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (0, 1, 2, 9, 10, 11)}),
+            "lr_schedule": ("train.stage2.schedule=step", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11)})}
 
 
 @pytest.mark.parametrize("folder", sorted(CONTROLS))
 def test_the_control_runs_are_default_rows_with_one_override(folder):
-    """results/onramp_lead/ and results/stage2_epochs/ hold rows with one override at seeds
+    """results/onramp_lead/, stage2_epochs/ and lr_schedule/ hold rows with one override at seeds
     whose default run is committed: what their README's command composes, paths aside, and
     started from the same stage-1 bytes as that run (the digest in run.json), so each seed pairs."""
     from drif.run import config_diff
@@ -493,14 +494,14 @@ def test_an_unknown_plan_decoder_fails_before_anything_runs():
     validate(_compose("scale=smoke", "model.heads.plan.decoder=gru"))
 
 
-def test_an_unknown_lr_schedule_fails_before_anything_runs_and_the_default_hashes_as_before():
+def test_an_unknown_lr_schedule_fails_before_anything_runs_and_the_default_schedule_and_ema_hash_as_before():
     from drif.pipeline import artifacts, _train_key
     from drif.run import config_hash
     with pytest.raises(ConfigError, match="train.stage2.schedule='linear': use one of epoch, step"):
         validate(_compose("scale=smoke", "train.stage2.schedule=linear"))
     step, plain = _compose("+ablation=drif", "train.stage2.schedule=step"), _compose("+ablation=drif")
     validate(step)
-    assert "schedule" not in _train_key(plain)["stage2"]                    # "epoch" hashes as the key's absence
+    assert not {"schedule", "ema"} & set(_train_key(plain)["stage2"])     # "epoch" and null hash as the keys' absence
     assert config_hash(step) != config_hash(plain) and _train_key(step)["stage2"]["schedule"] == "step"
     assert artifacts(step)["stage1"] == artifacts(plain)["stage1"]          # stage 2's schedule: the same stage 1
 

@@ -16,6 +16,7 @@ from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
 from drif.pipeline import build_model, stage1_key
 from drif.sensor import GridConfig
 from drif.train import config_digest, stage_outputs, to_torch, train_stage, warm_up_cpu_math
+from drif.run import ConfigError, validate
 from test_config import ABLATIONS, PATH_RECIPE, _compose
 
 LEARNED = [a for a in ABLATIONS if a not in ("expert", "sanity_stop", "sanity_cruise")]
@@ -150,13 +151,14 @@ def test_resuming_with_a_changed_config_is_refused(tmp_path):
     assert bad.returncode != 0 and "refusing to resume" in bad.stderr
 
 
-def _lr_run(out, schedule, epochs=2):
+def _lr_run(out, schedule, epochs=2, ema=None):
     torch.manual_seed(0)
     model, mc = build_model(_cfg(), 10)
     data = synthetic.items(12, 10, GRID)                                 # 3 batches of 4 an epoch
-    train_stage(2, model, data, data[:4], GRID, mc["heads"], dict(epochs=epochs, lr=1e-3, batch_size=4, schedule=schedule),
-                {"plan": 1, "map": 1, "risk": 1}, str(out), {"schedule": schedule}, "scratch" if not (out / "last.pt").exists()
-                else "resume", False, 0, "cpu", False)
+    train_stage(2, model, data, data[:4], GRID, mc["heads"],
+                dict(epochs=epochs, lr=1e-3, batch_size=4, schedule=schedule, ema=ema), {"plan": 1, "map": 1, "risk": 1},
+                str(out), {"schedule": schedule, "ema": ema}, "scratch" if not (out / "last.pt").exists() else "resume",
+                False, 0, "cpu", False)
     return torch.load(out / "last.pt", weights_only=False)
 
 
@@ -175,6 +177,30 @@ def test_the_step_schedule_decays_the_rate_to_zero_a_batch_at_a_time_and_resumes
     assert not all(torch.equal(per_step["model"][k], per_epoch["model"][k]) for k in per_step["model"])
     with pytest.raises(ValueError, match="schedule='linear': use one of epoch, step"):
         _lr_run(tmp_path / "x", "linear")
+
+
+def test_a_moving_average_is_what_the_stage_ends_with_and_resumes_with_it(tmp_path):
+    torch.manual_seed(0)
+    start = build_model(_cfg(), 10)[0].state_dict()                     # _lr_run's initial weights
+    near_0, near_1 = _lr_run(tmp_path / "a", "epoch", ema=1e-9), _lr_run(tmp_path / "b", "epoch", ema=1 - 1e-9)
+    for ck in (near_0, near_1):
+        assert set(ck["ema"]) == set(ck["model"]) and ck["ema"]["enc.body.0.1.num_batches_tracked"] == 6
+    floats = [k for k, v in near_0["model"].items() if v.is_floating_point()]
+    assert all(torch.allclose(near_0["ema"][k], near_0["model"][k], atol=1e-6) for k in floats)   # decay 0: the weights
+    assert all(torch.allclose(near_1["ema"][k], start[k], atol=1e-6) for k in floats)            # decay 1: the start
+    assert not all(torch.allclose(near_1["model"][k], start[k], atol=1e-6) for k in floats)
+    final = torch.load(tmp_path / "b" / "final.pt", weights_only=False)
+    assert all(torch.equal(final["model"][k], near_1["ema"][k]) for k in floats) and final["metrics"] == near_1["metrics"]
+    ref = _lr_run(tmp_path / "c", "epoch", ema=0.5)
+    run = tmp_path / "c"                                                  # stopped after epoch 1, then the same command
+    os.replace(run / "epoch_001.pt", run / "last.pt")
+    os.remove(run / "final.pt")
+    resumed = _lr_run(run, "epoch", ema=0.5)
+    assert all(torch.equal(ref["ema"][k], resumed["ema"][k]) for k in ref["ema"])
+    with pytest.raises(ValueError, match="ema=1.5: a moving average's decay lies between 0 and 1"):
+        _lr_run(tmp_path / "x", "epoch", ema=1.5)
+    with pytest.raises(ConfigError, match=r"train.stage2.ema=0.0: a moving average's decay lies between 0 and 1"):
+        validate(_compose("scale=smoke", "train.stage2.ema=0.0"))
 
 
 DDP_SCRIPT = r'''

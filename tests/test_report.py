@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from drif.report import mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md, write_blocks
+from drif.report import control_pairs, control_table, mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md, write_blocks
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -61,6 +61,31 @@ def test_table1_md_is_the_reports_table_one_over_the_runs_given(tmp_path):
     assert "multi-frame DRiF beats multi-frame TF++ on DS: **supported**" in md
     assert "Δ = +10.00" in md and f"over {2 * 30} route-seed pairs, 2 seeds" in md
     assert "multi-frame beats single-frame DRiF on DS: **missing**" in md and sorted(runs) == ["drif", "tfpp"]
+
+
+def test_a_control_table_pairs_each_seed_with_its_default_and_refuses_another_stage_1(tmp_path):
+    rng = np.random.default_rng(2)
+    for seed in range(2):
+        base = rng.uniform(50, 80, 20)
+        fake_run(str(tmp_path / "default"), "drif", seed, base)
+        fake_run(str(tmp_path / "changed"), "drif", seed, base + 2.0)
+    for arm in ("default", "changed"):
+        for seed in range(2):
+            p = tmp_path / arm / "runs" / "drif" / f"seed_{seed}" / "run.json"
+            run = json.loads(p.read_text())
+            run["provenance"].update(checkpoint_sha256={"stage1": f"s1-{seed}"}, val_metrics={"ADE": 1.5, "mIoU": 0.4})
+            p.write_text(json.dumps(run))
+    default, changed = merge_runs(str(tmp_path / "default")), merge_runs(str(tmp_path / "changed"))
+    arms = ("schedule", "epoch", "step")
+    assert control_pairs(default, changed, "drif") == [0, 1] and control_pairs(default, changed, "tfpp") == []
+    md = control_table(default["drif"], changed["drif"], arms)
+    assert "| 1 | step | 1.500 | -- | -- | 0.400 | -- | 10 |" in md                  # a metric the run has not: --
+    assert "**step − epoch schedule**, paired per route over seeds 0,1" in md
+    assert "- DS: +2.00 ± 0.00 (per seed +2.00, +2.00; resolved)" in md
+    changed["drif"][1]["provenance"]["checkpoint_sha256"]["stage1"] = "other"
+    with pytest.raises(SystemExit, match="drif seed 1: the step-schedule run's stage 1 \\(other\\) is not its "
+                                         "epoch-schedule partner's \\(s1-1\\)"):
+        control_pairs(default, changed, "drif", ("epoch-schedule", "step-schedule"))
 
 
 def test_seed_parts_are_the_defaults_the_others_and_all():

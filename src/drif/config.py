@@ -116,6 +116,10 @@ class StageConfig:
     # committed runs: the last of 2 epochs trains at half the peak rate), "step" once a batch, so
     # it reaches zero at the last batch
     schedule: str = "epoch"
+    # the weights a stage ends with (and validates) are an exponential moving average of the
+    # trained ones, updated every batch with this decay (e.g. 0.998: about the last 500 batches);
+    # null: the trained weights themselves (the committed runs)
+    ema: Optional[float] = None
 
 
 @dataclass
@@ -182,7 +186,8 @@ ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": No
              "scale.dense_stride": 1, "model.dense_stride": 1,
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
              "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5,
-             "train.stage1.schedule": "epoch", "train.stage2.schedule": "epoch"}
+             "train.stage1.schedule": "epoch", "train.stage2.schedule": "epoch",
+             "train.stage1.ema": None, "train.stage2.ema": None}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

@@ -16,6 +16,7 @@ import io
 import json
 import math
 import os
+import sys
 
 import numpy as np
 from omegaconf import OmegaConf
@@ -181,6 +182,54 @@ def paired_stats(diffs: list, per_seed: list):
     if len(per_seed) >= 2:          # seeds vary more than routes do: the interval must cover them
         ci = max(ci, t975(len(per_seed) - 1) * float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed)))
     return float(d.mean()), float(ci), len(d), len(per_seed)
+
+
+def paired_line(label: str, runs, better: str, worse: str, metric: str) -> str:
+    """One metric's paired comparison as the control folders' READMEs print it: mean ± CI, the
+    per-seed means and whether the interval excludes 0 (``paired``'s statistics)."""
+    diffs, per_seed = route_differences(runs, better, worse, metric)
+    mean, ci, _, _ = paired_stats(diffs, per_seed)
+    sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
+    return (f"- {label}{metric}{sign}: {mean:+.2f} ± {ci:.2f} (per seed {', '.join(f'{d:+.2f}' for d in per_seed)}; "
+            f"{'resolved' if abs(mean) > ci else 'not resolved'})")
+
+
+#: Stage 2's validation metrics (run.json's provenance.val_metrics) the control tables show.
+VAL_METRICS = ("ADE", "FDE", "path_ADE", "mIoU", "pair_acc")
+
+
+def control_pairs(default: dict, changed: dict, row: str, labels=("default", "changed")) -> list:
+    """The seeds where ``row`` has a run in both ``default`` and ``changed`` (load_runs results),
+    after checking that each pair started stage 2 from the same stage-1 bytes (run.json's
+    checkpoint digest): a pair that did not is no paired unit, and exits naming the seed and the
+    two runs by ``labels`` (e.g. ("2-epoch", "4-epoch"))."""
+    seeds = sorted(set(default.get(row, {})) & set(changed.get(row, {})))
+    for s in seeds:
+        a, b = (r[row][s]["provenance"]["checkpoint_sha256"]["stage1"] for r in (default, changed))
+        if a != b:
+            sys.exit(f"{row} seed {s}: the {labels[1]} run's stage 1 ({b}) is not its {labels[0]} partner's ({a}); "
+                     "it is no paired unit")
+    return seeds
+
+
+def control_table(default: dict, changed: dict, arms: tuple, metrics=("DS", "SR", "CRoute")) -> str:
+    """One row's runs at the default value of an option and at a changed one, seed by seed: stage 2's
+    validation metrics ("--" for a head the row has not), its wall time and the closed-loop
+    ``metrics``; then changed − default paired per route over the seeds. ``default`` and
+    ``changed``: seed -> run; ``arms``: (what the option is, the default's label, the changed one's)."""
+    what, a, b = arms
+    seeds = sorted(set(default) & set(changed))
+    out = [f"| seed | {what} | " + " | ".join(VAL_METRICS) + " | stage 2 (s) | " + " | ".join(metrics) + " |",
+           "|---|---|" + "---|" * (len(VAL_METRICS) + 1 + len(metrics))]
+    for s in seeds:
+        for label, run in ((a, default[s]), (b, changed[s])):
+            p = run["provenance"]
+            val = [f"{p['val_metrics'][k]:.3f}" if k in p["val_metrics"] else "--" for k in VAL_METRICS]
+            out.append(f"| {s} | {label} | " + " | ".join(val)
+                       + f" | {p['wall_time_s']['stage2']:.0f} | " + " | ".join(f"{run['metrics'][m]:.2f}" for m in metrics) + " |")
+    out += ["", f"**{b} − {a} {what}**, paired per route over seeds {','.join(map(str, seeds))} (fewer collision routes is +):", ""]
+    out += [paired_line("", {"changed": changed, "default": default}, "changed", "default", m) for m in metrics]
+    return "\n".join(out)
 
 
 def paired_cells(runs, better: str, worse: str, metrics=("DS", "SR", "CRoute")) -> list[str]:

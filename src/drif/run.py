@@ -67,6 +67,10 @@ def validate(cfg: DictConfig) -> None:
     for stage in ("stage1", "stage2"):
         if cfg.train[stage].schedule not in SCHEDULES:
             raise ConfigError(f"train.{stage}.schedule={cfg.train[stage].schedule!r}: use one of {', '.join(SCHEDULES)}")
+        ema = cfg.train[stage].ema
+        if ema is not None and not 0.0 < float(ema) < 1.0:
+            raise ConfigError(f"train.{stage}.ema={ema}: a moving average's decay lies between 0 and 1 (e.g. 0.998), "
+                              "or null for the trained weights")
     from drif.sim.scenarios import SCENARIOS
     unknown = [s for s in (cfg.bench.scenarios or []) if s not in SCENARIOS]
     if unknown:

@@ -9,11 +9,15 @@ changed), or a path to a checkpoint to warm-start from. A checkpoint is written 
 epoch into a folder that also holds the config; resuming replays the data order and RNG
 state, so on CPU a resumed run ends with the same weights as an uninterrupted one.
 The learning rate follows a cosine decay, stepped once an epoch or, with ``schedule: step``,
-once a batch (``SCHEDULES``). Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
+once a batch (``SCHEDULES``). With ``ema`` set, the weights a stage validates and ends with
+(``final.pt``) are an exponential moving average of the trained ones, updated every batch
+(parameters and BatchNorm statistics alike); the checkpoints hold both, so a resumed run
+continues the average. Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
 data-parallel (DistributedDataParallel).
 """
 from __future__ import annotations
 
+import copy
 import csv
 import hashlib
 import json
@@ -187,6 +191,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(
         opt, T_max=max(epochs if schedule == "epoch" else epochs * steps_per_epoch, 1))
     start_epoch = 0
+    resumed = None
     if init_from == "resume":
         if not os.path.exists(last):
             raise FileNotFoundError(f"init_from=resume but {last} does not exist; use init_from=scratch")
@@ -201,11 +206,23 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         sched.load_state_dict(ck["sched"])
         start_epoch = ck["epoch"] + 1
         torch.set_rng_state(ck["rng"])
+        resumed = ck
     elif init_from not in ("scratch",):
         if not os.path.exists(init_from):
             raise FileNotFoundError(f"checkpoint {init_from} not found (init_from expects scratch | stage1 | resume | <path>)")
         ck = torch.load(init_from, map_location=dev, weights_only=False)
         missing, unexpected = model.load_state_dict(ck["model"], strict=False)
+    decay = opt_cfg.get("ema")
+    averaged = None                                   # the moving average, a model of its own
+    if decay is not None:
+        if not 0.0 < float(decay) < 1.0:
+            raise ValueError(f"ema={decay}: a moving average's decay lies between 0 and 1, or None")
+        averaged = copy.deepcopy(model)
+        if resumed is not None:
+            averaged.load_state_dict(resumed["ema"])
+        live, avg = list(model.state_dict().values()), list(averaged.state_dict().values())   # views, updated in place
+        floats = [k for k, t in enumerate(live) if t.is_floating_point()]
+    validated = averaged if averaged is not None else model
     if rank == 0:
         tmp = cfg_path + ".tmp"
         with open(tmp, "w") as f:
@@ -246,6 +263,12 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.update()
             if schedule == "step":
                 sched.step()
+            if averaged is not None:
+                with torch.no_grad():
+                    torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - float(decay))
+                    for a, t in zip(avg, live):
+                        if not t.is_floating_point():
+                            a.copy_(t)
             step += 1
             if rank == 0:
                 bar.set_postfix({n: f"{float(v.detach()):.3f}" for n, v in losses.items()})
@@ -256,7 +279,7 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
         if schedule == "epoch":
             sched.step()
         if rank == 0:
-            metrics = evaluate_model(model, val_data, grid, bs, dev, trained) if len(val_data) else {}
+            metrics = evaluate_model(validated, val_data, grid, bs, dev, trained) if len(val_data) else {}
             row = {"epoch": epoch + 1, "step": step, **{f"loss_{n}": float(v.detach()) for n, v in losses.items()}, **metrics}
             new = not os.path.exists(csv_path) or epoch == 0
             with open(csv_path, "w" if epoch == 0 else "a", newline="") as f:
@@ -268,12 +291,14 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
                 writer.add_scalar(f"stage{stage}/val_{n}", v, epoch + 1)
             state = {"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
                      "epoch": epoch, "rng": torch.get_rng_state(), "metrics": metrics, "digest": digest}
+            if averaged is not None:
+                state["ema"] = averaged.state_dict()
             _save(state, os.path.join(out_dir, f"epoch_{epoch + 1:03d}.pt"))
             _save(state, last)
     if writer:
         writer.close()
     if rank == 0:
         ck = torch.load(last, map_location="cpu", weights_only=False)
-        _save({"model": ck["model"], "metrics": ck.get("metrics", {}), "digest": digest, "stage": stage},
+        _save({"model": ck.get("ema", ck["model"]), "metrics": ck.get("metrics", {}), "digest": digest, "stage": stage},
               os.path.join(out_dir, "final.pt"))
     return metrics
