@@ -179,24 +179,30 @@ def test_the_step_schedule_decays_the_rate_to_zero_a_batch_at_a_time_and_resumes
         _lr_run(tmp_path / "x", "linear")
 
 
-def test_a_moving_average_is_what_the_stage_ends_with_and_resumes_with_it(tmp_path):
+def test_a_moving_average_is_warmed_up_is_what_the_stage_ends_with_and_resumes_with_it(tmp_path):
     torch.manual_seed(0)
     start = build_model(_cfg(), 10)[0].state_dict()                     # _lr_run's initial weights
-    near_0, near_1 = _lr_run(tmp_path / "a", "epoch", ema=1e-9), _lr_run(tmp_path / "b", "epoch", ema=1 - 1e-9)
-    for ck in (near_0, near_1):
-        assert set(ck["ema"]) == set(ck["model"]) and ck["ema"]["enc.body.0.1.num_batches_tracked"] == 6
-    floats = [k for k, v in near_0["model"].items() if v.is_floating_point()]
-    assert all(torch.allclose(near_0["ema"][k], near_0["model"][k], atol=1e-6) for k in floats)   # decay 0: the weights
-    assert all(torch.allclose(near_1["ema"][k], start[k], atol=1e-6) for k in floats)            # decay 1: the start
-    assert not all(torch.allclose(near_1["model"][k], start[k], atol=1e-6) for k in floats)
-    final = torch.load(tmp_path / "b" / "final.pt", weights_only=False)
-    assert all(torch.equal(final["model"][k], near_1["ema"][k]) for k in floats) and final["metrics"] == near_1["metrics"]
+    one = dict(epochs=1, lr=1e-3, batch_size=12, schedule="epoch")       # one update: average = d start + (1 - d) trained
+    for decay, d in ((0.1, 0.1), (0.9, 2 / 11)):                         # the first update keeps at most 2/11
+        torch.manual_seed(0)
+        model, mc = build_model(_cfg(), 10)
+        data = synthetic.items(12, 10, GRID)
+        train_stage(2, model, data, data[:4], GRID, mc["heads"], dict(one, ema=decay), {"plan": 1, "map": 1, "risk": 1},
+                    str(tmp_path / str(decay)), {}, "scratch", False, 0, "cpu", False)
+        ck = torch.load(tmp_path / str(decay) / "last.pt", weights_only=False)
+        assert set(ck["ema"]) == set(ck["model"]) and int(ck["ema"]["enc.body.0.1.num_batches_tracked"]) == 1
+        for k, v in ck["model"].items():
+            if v.is_floating_point():
+                assert torch.allclose(ck["ema"][k], d * start[k] + (1 - d) * v, atol=1e-6), (decay, k)
+        final = torch.load(tmp_path / str(decay) / "final.pt", weights_only=False)
+        assert all(torch.equal(final["model"][k], ck["ema"][k]) for k in ck["ema"]) and final["metrics"] == ck["metrics"]
     ref = _lr_run(tmp_path / "c", "epoch", ema=0.5)
     run = tmp_path / "c"                                                  # stopped after epoch 1, then the same command
     os.replace(run / "epoch_001.pt", run / "last.pt")
     os.remove(run / "final.pt")
     resumed = _lr_run(run, "epoch", ema=0.5)
     assert all(torch.equal(ref["ema"][k], resumed["ema"][k]) for k in ref["ema"])
+    assert not all(torch.equal(ref["ema"][k], ref["model"][k]) for k in ref["ema"])
     with pytest.raises(ValueError, match="ema=1.5: a moving average's decay lies between 0 and 1"):
         _lr_run(tmp_path / "x", "epoch", ema=1.5)
     with pytest.raises(ConfigError, match=r"train.stage2.ema=0.0: a moving average's decay lies between 0 and 1"):

@@ -117,7 +117,8 @@ class StageConfig:
     # it reaches zero at the last batch
     schedule: str = "epoch"
     # the weights a stage ends with (and validates) are an exponential moving average of the
-    # trained ones, updated every batch with this decay (e.g. 0.998: about the last 500 batches);
+    # trained ones, updated every batch with this decay (e.g. 0.998: about the last 500 batches),
+    # warmed up over the first updates (drif.train);
     # null: the trained weights themselves (the committed runs)
     ema: Optional[float] = None
 

@@ -11,7 +11,9 @@ state, so on CPU a resumed run ends with the same weights as an uninterrupted on
 The learning rate follows a cosine decay, stepped once an epoch or, with ``schedule: step``,
 once a batch (``SCHEDULES``). With ``ema`` set, the weights a stage validates and ends with
 (``final.pt``) are an exponential moving average of the trained ones, updated every batch
-(parameters and BatchNorm statistics alike); the checkpoints hold both, so a resumed run
+(parameters and BatchNorm statistics alike) with the decay ``min(ema, (1 + n) / (10 + n))`` at
+the n-th update, so the starting weights (a new head's random ones) fade out within the first
+batches instead of keeping ``ema ** n`` of the average; the checkpoints hold both, so a resumed run
 continues the average. Device: CUDA if available (mixed precision there), else CPU. Under ``torchrun`` it trains
 data-parallel (DistributedDataParallel).
 """
@@ -263,9 +265,10 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.update()
             if schedule == "step":
                 sched.step()
-            if averaged is not None:
+            if averaged is not None:                  # warmed up: update n keeps at most (1 + n) / (10 + n)
+                d = min(float(decay), (2.0 + step) / (11.0 + step))   # of the average (step: updates before)
                 with torch.no_grad():
-                    torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - float(decay))
+                    torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - d)
                     for a, t in zip(avg, live):
                         if not t.is_floating_point():
                             a.copy_(t)
