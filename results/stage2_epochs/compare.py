@@ -21,35 +21,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import LOWER_IS_BETTER, load_runs, merge_runs, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import control_pairs, control_table, load_runs, merge_runs, paired_line, write_blocks  # noqa: E402
 
-VAL = ("ADE", "FDE", "path_ADE", "mIoU", "pair_acc")       # stage 2's validation metrics (provenance)
 METRICS = ("DS", "SR", "CRoute")
 ROWS = ("drif", "tfpp")
 BLOCK = {"drif": "compare", "tfpp": "tfpp"}                 # README block per row (drif's kept its first name)
-
-
-def stats_line(label: str, runs: dict, better: str, worse: str, metric: str) -> str:
-    diffs, per_seed = route_differences(runs, better, worse, metric)
-    mean, ci, _, _ = paired_stats(diffs, per_seed)
-    sign = " (fewer is +)" if metric in LOWER_IS_BETTER else ""
-    return (f"- {label}{metric}{sign}: {mean:+.2f} ± {ci:.2f} (per seed {', '.join(f'{d:+.2f}' for d in per_seed)}; "
-            f"{'resolved' if abs(mean) > ci else 'not resolved'})")
-
-
-def table(short: dict, long: dict) -> str:
-    seeds = sorted(set(short) & set(long))
-    out = ["| seed | epochs | " + " | ".join(VAL) + " | stage 2 (s) | " + " | ".join(METRICS) + " |",
-           "|---|---|" + "---|" * (len(VAL) + 1 + len(METRICS))]
-    for s in seeds:
-        for epochs, run in ((2, short[s]), (4, long[s])):
-            p = run["provenance"]
-            val = [f"{p['val_metrics'][k]:.3f}" if k in p["val_metrics"] else "--" for k in VAL]
-            out.append(f"| {s} | {epochs} | " + " | ".join(val)
-                       + f" | {p['wall_time_s']['stage2']:.0f} | " + " | ".join(f"{run['metrics'][m]:.2f}" for m in METRICS) + " |")
-    out += ["", f"**4 − 2 epochs**, paired per route over seeds {','.join(map(str, seeds))} (fewer collision routes is +):", ""]
-    out += [stats_line("", {"long": long, "short": short}, "long", "short", m) for m in METRICS]
-    return "\n".join(out)
+ARMS = ("epochs", 2, 4)                                    # scale.stage2_epochs: the default's and these runs'
 
 
 def gap(short: dict, long: dict) -> str:
@@ -60,7 +37,7 @@ def gap(short: dict, long: dict) -> str:
     out = [f"**`drif` − `tfpp`**, paired per route over seeds {','.join(map(str, seeds))} (fewer collision routes is +):", ""]
     for epochs, runs in ((2, short), (4, long)):
         sub = {row: {s: runs[row][s] for s in seeds} for row in ("drif", "tfpp")}
-        out += [stats_line(f"{epochs} epochs, ", sub, "drif", "tfpp", m) for m in METRICS]
+        out += [paired_line(f"{epochs} epochs, ", sub, "drif", "tfpp", m) for m in METRICS]
     return "\n".join(out)
 
 
@@ -96,13 +73,8 @@ def main():
     long = load_runs(HERE)
     blocks = []
     for row in ROWS:
-        pairs = sorted(set(short.get(row, {})) & set(long.get(row, {})))
-        for s in pairs:
-            a, b = (r[row][s]["provenance"]["checkpoint_sha256"]["stage1"] for r in (short, long))
-            if a != b:
-                sys.exit(f"{row} seed {s}: the 4-epoch run's stage 1 ({b}) is not its 2-epoch partner's ({a}); it is no paired unit")
-        if pairs:
-            blocks.append((BLOCK[row], table(short[row], long[row])))
+        if control_pairs(short, long, row, ("2-epoch", "4-epoch")):
+            blocks.append((BLOCK[row], control_table(short[row], long[row], ARMS)))
     if not blocks:
         sys.exit("no seed has both a 2-epoch and a 4-epoch run; make the 4-epoch ones with the commands in README.md")
     if all(row in long for row in ROWS):
