@@ -100,6 +100,9 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     c["model"]["heads"]["plan"].pop("decoder")
     c["model"]["heads"]["plan"].pop("path")
     c["data"].pop("waypoint_dt")
+    for stage in ("stage1", "stage2"):
+        c["train"][stage].pop("schedule")
+        c["train"][stage].pop("ema")
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
