@@ -87,6 +87,19 @@ def warm_up_cpu_math() -> None:
         x.clone().addcdiv_(x, y, value=-1e-3).lerp_(x, 0.1).addcmul_(x, x, value=1e-3)
 
 
+def ema_update(avg: list, live: list, floats: list, decay: float, step: int) -> None:
+    """One update of a moving average of weights, in place: ``avg`` and ``live`` are the two models'
+    state-dict tensors in one order, ``floats`` the indices of the floating-point ones, ``step`` the
+    number of updates before this one. Warmed up: update n = step + 1 keeps at most (1 + n) / (10 + n)
+    of the average; integer tensors (BatchNorm's batch counts) are copied."""
+    d = min(decay, (2.0 + step) / (11.0 + step))
+    with torch.no_grad():
+        torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - d)
+        for a, t in zip(avg, live):
+            if not t.is_floating_point():
+                a.copy_(t)
+
+
 # ------------------------------------------------------------------------------ metrics
 def stage_outputs(heads: set, stage: int, stage2_aux: bool) -> set:
     """The heads a stage trains (and computes): aux in stage 1; the rest, plus aux if
@@ -265,13 +278,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.update()
             if schedule == "step":
                 sched.step()
-            if averaged is not None:                  # warmed up: update n keeps at most (1 + n) / (10 + n)
-                d = min(float(decay), (2.0 + step) / (11.0 + step))   # of the average (step: updates before)
-                with torch.no_grad():
-                    torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - d)
-                    for a, t in zip(avg, live):
-                        if not t.is_floating_point():
-                            a.copy_(t)
+            if averaged is not None:
+                ema_update(avg, live, floats, float(decay), step)
             step += 1
             if rank == 0:
                 bar.set_postfix({n: f"{float(v.detach()):.3f}" for n, v in losses.items()})
