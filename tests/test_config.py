@@ -139,12 +139,13 @@ def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
 CONTROLS = {"onramp_lead": ("dense_heads=wide", {"drif": (9, 10, 11)}),
             "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (0, 1, 2, 9, 10, 11)}),
             "lr_schedule": ("train.stage2.schedule=step", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11)}),
-            "ema": ("train.stage2.ema=0.998", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11)})}
+            "ema": ("train.stage2.ema=0.998", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11)}),
+            "ema_rows": ("train.stage2.ema=0.998", {"tfpp": (0, 1, 2, 9, 10, 11)})}
 
 
 @pytest.mark.parametrize("folder", sorted(CONTROLS))
 def test_the_control_runs_are_default_rows_with_one_override(folder):
-    """results/onramp_lead/, stage2_epochs/, lr_schedule/ and ema/ hold rows with one override at seeds
+    """results/onramp_lead/, stage2_epochs/, lr_schedule/, ema/ and ema_rows/ hold rows with one override at seeds
     whose default run is committed: what their README's command composes, paths aside, and
     started from the same stage-1 bytes as that run (the digest in run.json), so each seed pairs."""
     from drif.run import config_diff

@@ -41,11 +41,13 @@ def rows(default: dict, average: dict, long: dict) -> str:
         out += [paired_line(f"{name}, ", runs, "drif", "tfpp", m) for m in METRICS]
         sd[name] = float(np.std(route_differences(runs, "drif", "tfpp", "DS")[1], ddof=1))
     out += ["", "| recipe | sd of the per-seed DS differences | variance ratio, the default's over | "
-            "`drif`'s DS sd | `tfpp`'s DS sd |", "|---|---|---|---|---|"]
+            "`drif`'s DS sd | `tfpp`'s DS sd | their correlation |", "|---|---|---|---|---|---|"]
     base = sd["the default, 2 epochs"] ** 2
     for name, r in recipes.items():
-        row_sd = [float(np.std([r[row][s]["metrics"]["DS"] for s in seeds], ddof=1)) for row in ("drif", "tfpp")]
-        out += [f"| {name} | {sd[name]:.2f} | {base / sd[name] ** 2:.2f} | {row_sd[0]:.2f} | {row_sd[1]:.2f} |"]
+        ds = [[r[row][s]["metrics"]["DS"] for s in seeds] for row in ("drif", "tfpp")]
+        row_sd = [float(np.std(v, ddof=1)) for v in ds]
+        out += [f"| {name} | {sd[name]:.2f} | {base / sd[name] ** 2:.2f} | {row_sd[0]:.2f} | {row_sd[1]:.2f} | "
+                f"{float(np.corrcoef(*ds)[0, 1]):+.2f} |"]
     ratio = base / sd["the moving average, 2 epochs"] ** 2
     verdict = ("tightens it" if ratio > F_CRIT else "loosens it" if ratio < 1 / F_CRIT else "unresolved")
     out += ["", f"- the rule (README, written before the runs; {len(seeds)} seeds, F(5, 5) at {F_CRIT}): "
