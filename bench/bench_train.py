@@ -9,11 +9,10 @@ of each model variant (``--variants``: config overrides; by default the default 
 heads at half resolution, and static and risk heads 32 channels wide, as before the default
 recipe thinned them to 16), and the median ms per
 closed-loop inference step (batch 1, CPU, one thread as in the evaluation workers), and the
-stage-2 rate with a moving average of the weights updated every step (``train.stage2.ema``)
-against without, as interleaved pairs.
+time of one update of a moving average of the weights (``train.stage2.ema``, once a step) against
+a training step's.
 """
 import argparse
-import copy
 import os
 import statistics
 import sys
@@ -27,7 +26,7 @@ import torch  # noqa: E402
 
 from drif.dataset import CachedFrames  # noqa: E402
 from drif.losses import compute_losses  # noqa: E402
-from drif.train import ema_update, to_torch  # noqa: E402
+from drif.train import MovingAverage, to_torch  # noqa: E402
 
 
 def _config(frames, overrides: str = ""):
@@ -57,14 +56,8 @@ def _path_cache(labels: str, frames: int):
     return build_path_cache(dataset, PathConfig(**OmegaConf.to_container(path, resolve=True)), "cache/paths")
 
 
-def rate(model, heads, grid, get_batch, n_batches, ema=None):
-    """Stage-2 training samples/s; with ``ema`` (a decay) each step also updates a moving
-    average of the weights as ``drif.train`` does (``train.stage2.ema``)."""
+def rate(model, heads, grid, get_batch, n_batches):
     opt = torch.optim.AdamW(model.parameters(), 3e-4)
-    if ema is not None:
-        live = list(model.state_dict().values())
-        avg = list(copy.deepcopy(model).state_dict().values())
-        floats = [i for i, v in enumerate(live) if v.is_floating_point()]
     t = time.perf_counter()
     n = 0
     for k in range(n_batches):
@@ -74,8 +67,6 @@ def rate(model, heads, grid, get_batch, n_batches, ema=None):
         opt.zero_grad()
         loss.backward()
         opt.step()
-        if ema is not None:
-            ema_update(avg, live, floats, ema, k)
         n += len(b["ego"])
     return n / (time.perf_counter() - t)
 
@@ -129,14 +120,15 @@ def main():
     print("stage-2 step, synthetic samples/s by model variant (ratio to the first):")
     for v, r in rates.items():
         print(f"  {r:6.0f}  {r / base:5.2f}x  {v or 'default model'}")
-    pair = []                                                 # the moving average's cost, interleaved
-    for _ in range(3):
-        pair.append((rate(model, mc["heads"], data.grid, syn, a.batches),
-                     rate(model, mc["heads"], data.grid, syn, a.batches, ema=0.998)))
-    ratios = [e / p for p, e in pair]
-    print(f"stage-2 step with a moving average of the weights (train.stage2.ema=0.998): "
-          f"{statistics.median(e for _, e in pair):.0f} samples/s against {statistics.median(p for p, _ in pair):.0f}, "
-          f"ratio {statistics.median(ratios):.3f} (median of {len(ratios)} interleaved pairs; {min(ratios):.3f}-{max(ratios):.3f})")
+    average = MovingAverage(model, 0.998)                     # train.stage2.ema: one update per step
+    ts = []
+    for k in range(200):
+        t = time.perf_counter()
+        average.update(100 + k)
+        ts.append(1000 * (time.perf_counter() - t))
+    step_ms = 1000 * a.batch / base
+    print(f"moving average of the weights (train.stage2.ema=0.998): {statistics.median(ts):.3f} ms per update "
+          f"(median of 200) against {step_ms:.0f} ms per training step ({statistics.median(ts) / step_ms:.2%})")
     torch.set_num_threads(1)
     model.eval()
     x = fixed[0]

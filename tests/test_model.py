@@ -15,7 +15,7 @@ import synthetic
 from drif.losses import compute_losses, dice_loss, map_loss, ranking_hinge
 from drif.pipeline import build_model, stage1_key
 from drif.sensor import GridConfig
-from drif.train import config_digest, ema_update, stage_outputs, to_torch, train_stage, warm_up_cpu_math
+from drif.train import MovingAverage, config_digest, stage_outputs, to_torch, train_stage, warm_up_cpu_math
 from drif.run import ConfigError, validate
 from test_config import ABLATIONS, PATH_RECIPE, _compose
 
@@ -209,16 +209,21 @@ def test_a_moving_average_is_warmed_up_is_what_the_stage_ends_with_and_resumes_w
         validate(_compose("scale=smoke", "train.stage2.ema=0.0"))
 
 
-
 def test_the_moving_average_update_keeps_the_warmed_up_share_and_copies_counts():
-    avg = [torch.zeros(3), torch.tensor(5)]
-    live = [torch.ones(3), torch.tensor(7)]
-    ema_update(avg, live, [0], 0.998, 0)                 # update 1 keeps 2/11 of the average
-    assert torch.allclose(avg[0], torch.full((3,), 9 / 11)) and int(avg[1]) == 7
-    avg[0].zero_()
-    ema_update(avg, live, [0], 0.998, 10_000)            # late: the decay itself
-    assert torch.allclose(avg[0], torch.full((3,), 1 - 0.998), atol=1e-7)
-    assert torch.equal(live[0], torch.ones(3))           # the trained weights are only read
+    live = torch.nn.Module()
+    live.w = torch.nn.Parameter(torch.ones(3))
+    live.register_buffer("n", torch.tensor(7))
+    average = MovingAverage(live, 0.998)
+    with torch.no_grad():
+        average.model.w.zero_()
+        average.model.n.fill_(5)
+    average.update(0)                                    # update 1 keeps 2/11 of the average
+    assert torch.allclose(average.model.w, torch.full((3,), 9 / 11)) and int(average.model.n) == 7
+    with torch.no_grad():
+        average.model.w.zero_()
+    average.update(10_000)                               # late: the decay itself
+    assert torch.allclose(average.model.w, torch.full((3,), 1 - 0.998), atol=1e-7)
+    assert torch.equal(live.w, torch.ones(3))            # the trained weights are only read
 
 
 DDP_SCRIPT = r'''

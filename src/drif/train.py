@@ -87,16 +87,28 @@ def warm_up_cpu_math() -> None:
         x.clone().addcdiv_(x, y, value=-1e-3).lerp_(x, 0.1).addcmul_(x, x, value=1e-3)
 
 
-def ema_update(avg: list, live: list, floats: list, decay: float, step: int) -> None:
-    """One update of a moving average of weights, in place: ``avg`` and ``live`` are the two models'
-    state-dict tensors in one order, ``floats`` the indices of the floating-point ones, ``step`` the
-    number of updates before this one. Warmed up: update n = step + 1 keeps at most (1 + n) / (10 + n)
-    of the average; integer tensors (BatchNorm's batch counts) are copied."""
-    d = min(decay, (2.0 + step) / (11.0 + step))
-    with torch.no_grad():
-        torch._foreach_lerp_([avg[k] for k in floats], [live[k] for k in floats], 1.0 - d)
-        for a, t in zip(avg, live):
-            if not t.is_floating_point():
+class MovingAverage:
+    """An exponential moving average of a model's weights, in a copy of the model (``.model``):
+    ``update(step)`` after each optimiser step, ``step`` the number of updates before it. Warmed up:
+    update n = step + 1 keeps at most (1 + n) / (10 + n) of the average, then ``decay``; integer
+    tensors (BatchNorm's batch counts) are copied. ``state``: a saved average to continue."""
+
+    def __init__(self, model, decay: float, state: dict | None = None):
+        if not 0.0 < float(decay) < 1.0:
+            raise ValueError(f"ema={decay}: a moving average's decay lies between 0 and 1, or None")
+        self.decay = float(decay)
+        self.model = copy.deepcopy(model)
+        if state is not None:
+            self.model.load_state_dict(state)
+        pairs = list(zip(self.model.state_dict().values(), model.state_dict().values()))   # views, updated in place
+        self._avg, self._live = ([p[k] for p in pairs if p[1].is_floating_point()] for k in (0, 1))
+        self._counts = [p for p in pairs if not p[1].is_floating_point()]
+
+    def update(self, step: int) -> None:
+        d = min(self.decay, (2.0 + step) / (11.0 + step))
+        with torch.no_grad():
+            torch._foreach_lerp_(self._avg, self._live, 1.0 - d)
+            for a, t in self._counts:
                 a.copy_(t)
 
 
@@ -227,17 +239,9 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             raise FileNotFoundError(f"checkpoint {init_from} not found (init_from expects scratch | stage1 | resume | <path>)")
         ck = torch.load(init_from, map_location=dev, weights_only=False)
         missing, unexpected = model.load_state_dict(ck["model"], strict=False)
-    decay = opt_cfg.get("ema")
-    averaged = None                                   # the moving average, a model of its own
-    if decay is not None:
-        if not 0.0 < float(decay) < 1.0:
-            raise ValueError(f"ema={decay}: a moving average's decay lies between 0 and 1, or None")
-        averaged = copy.deepcopy(model)
-        if resumed is not None:
-            averaged.load_state_dict(resumed["ema"])
-        live, avg = list(model.state_dict().values()), list(averaged.state_dict().values())   # views, updated in place
-        floats = [k for k, t in enumerate(live) if t.is_floating_point()]
-    validated = averaged if averaged is not None else model
+    average = None if opt_cfg.get("ema") is None else \
+        MovingAverage(model, opt_cfg["ema"], None if resumed is None else resumed["ema"])
+    validated = model if average is None else average.model
     if rank == 0:
         tmp = cfg_path + ".tmp"
         with open(tmp, "w") as f:
@@ -278,8 +282,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
             scaler.update()
             if schedule == "step":
                 sched.step()
-            if averaged is not None:
-                ema_update(avg, live, floats, float(decay), step)
+            if average is not None:
+                average.update(step)
             step += 1
             if rank == 0:
                 bar.set_postfix({n: f"{float(v.detach()):.3f}" for n, v in losses.items()})
@@ -302,8 +306,8 @@ def train_stage(stage: int, model, train_data, val_data, grid, heads_cfg: dict, 
                 writer.add_scalar(f"stage{stage}/val_{n}", v, epoch + 1)
             state = {"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
                      "epoch": epoch, "rng": torch.get_rng_state(), "metrics": metrics, "digest": digest}
-            if averaged is not None:
-                state["ema"] = averaged.state_dict()
+            if average is not None:
+                state["ema"] = average.model.state_dict()
             _save(state, os.path.join(out_dir, f"epoch_{epoch + 1:03d}.pt"))
             _save(state, last)
     if writer:
