@@ -276,6 +276,26 @@ def test_seeds_to_resolve_is_the_first_t_interval_narrower_than_the_gap():
     assert t975(20) == 2.086 and abs(t975(30) - 2.042) < 1e-3 and abs(t975(120) - 1.980) < 1e-3
 
 
+def test_the_seed_route_split_tells_a_whole_model_shift_from_routes_that_vary_alone():
+    from drif.report import seed_route_split
+    rng = np.random.default_rng(0)
+    route = rng.uniform(0, 100, 400)
+    shift = np.array([-3.0, 0.0, 1.0, 2.0])                      # seeds that differ as wholes
+    s = seed_route_split(route[None, :] + shift[:, None])
+    assert abs(s["sd"] - np.std(shift, ddof=1)) < 1e-9 and abs(s["routes_share"] - 1 / 400) < 1e-9  # each route sees the shift
+    assert abs(s["seed_sd"] - s["sd"]) < 1e-9 and s["F"] > 1e6
+    noise = route[None, :] + rng.normal(0, 20, (12, 400))        # each route varies alone
+    s = seed_route_split(noise)
+    assert abs(s["routes_sd"] - 20 / 20) < 0.05                  # 20 / sqrt(400)
+    assert 0.5 < s["routes_share"] < 2 and s["seed_sd"] < 0.6 and s["F"] < 3
+    both = noise + 3 * rng.normal(size=(12, 1))
+    s = seed_route_split(both)
+    assert s["routes_share"] < 0.3 and s["F"] > 5                # the seed part: the variance adds up exactly
+    assert abs(s["sd"] ** 2 - s["seed_sd"] ** 2 * (1 - 1 / 400) - s["routes_sd"] ** 2) < 1e-9
+    with pytest.raises(ValueError, match="two seeds"):
+        seed_route_split(np.ones((1, 5)))
+
+
 def test_the_sweep_driver_stops_at_the_next_occurrence_of_its_time():
     """results/sweep_from_nothing/drive.py --stop-at HH:MM: a time already past today is
     tomorrow's (a sweep started at 23:46 with --stop-at 01:45 used to stop before its first run)."""

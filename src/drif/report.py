@@ -155,6 +155,30 @@ def route_differences(runs, better: str, worse: str, metric: str) -> tuple[list,
     return diffs, per_seed
 
 
+def seed_route_split(scores) -> dict:
+    """Where a row's seed-to-seed spread of a mean over routes comes from: ``scores`` is a seeds x
+    routes array (one value per route and seed, e.g. DS). Read as score = route + seed + rest, the
+    variance of the seed means is ``seed_sd**2 + rest/routes``: ``routes_sd`` is the sd the seed
+    means would have if only each route varied, independently (the mean over routes of each route's
+    variance across seeds, over the number of routes), ``routes_share`` its share of the variance,
+    ``seed_sd`` the part shared by the routes (method of moments, 0 when negative) and ``F`` the
+    two-way ANOVA statistic of the seed effect on (seeds - 1, (seeds - 1)(routes - 1)) degrees of
+    freedom (large: the seeds differ as wholes)."""
+    m = np.asarray(scores, float)
+    n_seeds, n_routes = m.shape
+    if n_seeds < 2 or n_routes < 2:
+        raise ValueError(f"need at least two seeds and two routes, got {n_seeds} x {n_routes}")
+    means = m.mean(axis=1)
+    v = float(means.var(ddof=1))
+    w = float(m.var(axis=0, ddof=1).mean())
+    rest = m - m.mean(axis=0, keepdims=True) - means[:, None] + m.mean()
+    ms_rest = float((rest ** 2).sum()) / ((n_seeds - 1) * (n_routes - 1))
+    seed_var = (v - w / n_routes) / (1 - 1 / n_routes)
+    return {"seeds": n_seeds, "routes": n_routes, "sd": math.sqrt(v), "routes_sd": math.sqrt(w / n_routes),
+            "routes_share": (w / n_routes) / v if v > 0 else float("nan"), "seed_sd": math.sqrt(max(seed_var, 0.0)),
+            "F": n_routes * v / ms_rest if ms_rest > 0 else float("inf")}
+
+
 def seeds_to_resolve(sd: float, gap: float, most: int = 21) -> int | None:
     """The fewest seeds whose t interval of the per-seed mean difference, at the standard
     deviation ``sd`` measured, is narrower than ``|gap|``; None if more than ``most - 1`` (or
