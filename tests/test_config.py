@@ -167,6 +167,24 @@ def test_the_control_runs_are_default_rows_with_one_override(folder):
         assert digests[0] == digests[1], f"{saved}: stage 2 did not start from its partner's stage 1"
 
 
+MORE_ROUTES = _saved_configs(os.path.join("more_routes", "runs"))
+
+
+@pytest.mark.skipif(not MORE_ROUTES, reason="no more_routes runs in this checkout")
+def test_the_more_routes_runs_are_drif_with_twice_the_training_routes():
+    """results/more_routes/ holds `drif` trained on 440 routes instead of 220: what
+    ``python -m drif.run +ablation=drif seed=<s> scale.train_routes=440`` composes, paths aside,
+    at seeds 0 and 1 (the session's time allowed two of the rule's three or more); a dataset of
+    its own, so unlike the controls no seed shares the default's stage 1."""
+    from drif.run import config_diff
+    made_all = [_made(p) for p in MORE_ROUTES]
+    assert sorted((name, int(seed)) for name, seed, _ in made_all) == [("drif", 0), ("drif", 1)]
+    for saved, (name, seed, made) in zip(MORE_ROUTES, made_all):
+        assert made["scale"]["train_routes"] == 440, saved
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "scale.train_routes=440")) == {}, saved
+        assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) != {}, saved
+
+
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
 COMFORT_COMMANDS = {"smooth": ("+smooth=bounds",), "comfort": ("+smooth=comfort",), "val_off": (),
                     "val_bounds": ("+smooth=bounds",),
