@@ -60,12 +60,12 @@ def rule(default: dict, here: dict) -> str:
         b = [get(r) for r in default.values()]
         if None in a or None in b:
             continue
-        d, ci, _ = welch(a, b)
+        d, ci, df = welch(a, b)
         out.append(f"| {k} | {np.mean(b):.3f} ± sd {np.std(b, ddof=1):.3f} | {np.mean(a):.3f} ± sd {np.std(a, ddof=1):.3f} | "
                    f"{d:+.3f} ± {ci:.3f} | {'yes' if abs(d) > ci else 'no'} |")
-    ds_here = [r["metrics"]["DS"] for r in here.values()]
-    ds_def = [r["metrics"]["DS"] for r in default.values()]
-    d, ci, df = welch(ds_here, ds_def)
+        if k == "DS":                                   # the rule's metric
+            ds_here, ds_def, ds_diff = a, b, (d, ci, df)
+    d, ci, df = ds_diff
     sd_here, sd_def = float(np.std(ds_here, ddof=1)), float(np.std(ds_def, ddof=1))
     ratio = sd_def ** 2 / sd_here ** 2
     ds_verdict = "raises DS" if d - ci > 0 else "lowers DS" if d + ci < 0 else "unresolved"

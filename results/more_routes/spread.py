@@ -46,7 +46,7 @@ def by_type(m: np.ndarray, rids: list, scenario: dict, top: int = 3) -> str:
     return ", ".join(f"{t} {share[t]:.2f}" for t in best) + f" (of {len(share)} types)"
 
 
-def line(label: str, seeds: list, m: np.ndarray, rids: list, scenario: dict) -> str:
+def line(label: str, seeds: list, rids: list, m: np.ndarray, scenario: dict) -> str:
     s = seed_route_split(m)
     n = s["routes"]
     twice = np.sqrt(s["seed_sd"] ** 2 + (s["routes_sd"] ** 2 * n - s["seed_sd"] ** 2) / (2 * n))
@@ -61,22 +61,17 @@ def split_table(default: dict, routes: dict) -> str:
            "| F (seed effect) | sd with twice the routes, predicted | scenario types' shares, largest |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     for row in ROWS:
-        out.append(line(f"`{row}`", *_unpack(scores(default[row])), scenario))
+        out.append(line(f"`{row}`", *scores(default[row]), scenario))
     for a, b in PAIRS:
-        common = {s: None for s in sorted(set(default[a]) & set(default[b]))}
+        common = sorted(set(default[a]) & set(default[b]))
         sa, ra, ma = scores({s: default[a][s] for s in common})
         sb, rb, mb = scores({s: default[b][s] for s in common})
         keep = sorted(set(ra) & set(rb))
         ia, ib = [ra.index(r) for r in keep], [rb.index(r) for r in keep]
-        out.append(line(f"`{a}` − `{b}`", sa, ma[:, ia] - mb[:, ib], keep, scenario))
+        out.append(line(f"`{a}` − `{b}`", sa, keep, ma[:, ia] - mb[:, ib], scenario))
     if len(routes.get("drif", {})) >= 2:
-        out.append(line("`drif`, 440 training routes", *_unpack(scores(routes["drif"])), scenario))
+        out.append(line("`drif`, 440 training routes", *scores(routes["drif"]), scenario))
     return "\n".join(out)
-
-
-def _unpack(t):
-    seeds, rids, m = t
-    return seeds, m, rids
 
 
 def main():
