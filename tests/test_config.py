@@ -174,11 +174,11 @@ MORE_ROUTES = _saved_configs(os.path.join("more_routes", "runs"))
 def test_the_more_routes_runs_are_drif_with_twice_the_training_routes():
     """results/more_routes/ holds `drif` trained on 440 routes instead of 220: what
     ``python -m drif.run +ablation=drif seed=<s> scale.train_routes=440`` composes, paths aside,
-    at seeds 0 and 1 (the session's time allowed two of the rule's three or more); a dataset of
-    its own, so unlike the controls no seed shares the default's stage 1."""
+    at seeds 0-3, the four the rule names; a dataset of its own, so unlike the controls no seed
+    shares the default's stage 1."""
     from drif.run import config_diff
     made_all = [_made(p) for p in MORE_ROUTES]
-    assert sorted((name, int(seed)) for name, seed, _ in made_all) == [("drif", 0), ("drif", 1)]
+    assert sorted((name, int(seed)) for name, seed, _ in made_all) == [("drif", s) for s in range(4)]
     for saved, (name, seed, made) in zip(MORE_ROUTES, made_all):
         assert made["scale"]["train_routes"] == 440, saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", "scale.train_routes=440")) == {}, saved
