@@ -116,6 +116,40 @@ def test_lead_really_brakes_and_cruise_hits_it():
     assert "collision" in types(env)
 
 
+def test_a_hit_vehicle_stops_for_good_unless_it_drives_on():
+    """README (The benchmark, where we differ): a background vehicle the ego hits brakes to a
+    standstill and stays there (highway-env's crashed rule), so the `HardBrake` lead that
+    cruise hits never resumes and is pushed; results/hit_vehicles/drive.py's ``drive_on`` keeps
+    its controller, and the lead drives off once its hold ends."""
+    import importlib.util
+    import os
+
+    from drif.sim.traffic import Actor
+    r = route_of("HardBrake")
+    end = r["params"]["t_trigger"] + r["params"]["hold"] + 8
+
+    def lead_after_resume():
+        seen = []
+        env = drive(r, SanityCruise(), until=end,
+                    hook=lambda e: seen.append(e.lead.speed) if e.lead_state == "resumed" else None)
+        return env, seen
+
+    env, stop = lead_after_resume()
+    assert len(stop) > 40 and max(stop) < 0.1, "the hit lead should stand for the rest of the route"
+    assert sum(e["type"] == "collision" for e in env.events) > 40        # contact tick after tick
+    path = os.path.join(os.path.dirname(__file__), "..", "results", "hit_vehicles", "drive.py")
+    spec = importlib.util.spec_from_file_location("hit_vehicles_drive", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert "clip_actions" not in Actor.__dict__
+    try:
+        mod.drive_on()
+        _, on = lead_after_resume()
+    finally:
+        del Actor.clip_actions                 # back to highway-env's, inherited
+    assert len(on) > 40 and max(on) > 5.0, "with drive_on the lead should drive off after its hold"
+
+
 def test_cut_in_really_cuts_in():
     r = route_of("CutIn")
     env = drive(r, Expert(), until=25)
