@@ -5,7 +5,8 @@ on, for the same `drif` checkpoints (no simulation): the rule written in README.
 
 Runs: ``../more_routes/runs/drif/seed_<s>`` (the committed evaluations, under the benchmark's rule)
 and ``runs/drif_drive_on/seed_<s>`` here (``drive.py --rule drive_on``), paired route by route
-within each seed. Blocks: the seeds one by one (``seeds``), the rule's comparisons (``rule``).
+within each seed. Blocks: the seeds one by one (``seeds``), the scenario types pooled over the
+seeds (``scenarios``), the rule's comparisons and the expert (``rule``).
 """
 import os
 import re
@@ -17,10 +18,11 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
 
-from drif.report import load_runs, mean_ci, paired_line, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import LOWER_IS_BETTER, load_runs, mean_ci, paired_line, paired_stats, route_differences, write_blocks  # noqa: E402
 
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 SCENARIO = "HardBrake"
+PER_SEED = ("Coll_per_km", "Merge", "EmgBrake", "MA_mean")
 
 
 def pushes(records: list, least: int = 3) -> int:
@@ -54,13 +56,39 @@ def seeds_table(runs: dict) -> str:
     return "\n".join(out)
 
 
+def scenarios_table(runs: dict) -> str:
+    """Per scenario type, pooled over the seeds: routes whose record changed, the mean DS
+    difference drive on - stop, and the routes that gained or lost their collisions."""
+    rows: dict = {}
+    for s in sorted(runs["drive_on"]):
+        before = {r["route_id"]: r for r in runs["stop"][s]["records"]}
+        for r in runs["drive_on"][s]["records"]:
+            o, row = before[r["route_id"]], rows.setdefault(r["scenario_name"], [0, 0, [], 0, 0])
+            row[0] += 1
+            row[1] += (r["scores"], r["infractions"], r["status"]) != (o["scores"], o["infractions"], o["status"])
+            row[2].append(r["scores"]["score_composed"] - o["scores"]["score_composed"])
+            n, n0 = r["drif"]["n_collisions"], o["drif"]["n_collisions"]
+            row[3] += n > 0 and n0 == 0
+            row[4] += n == 0 and n0 > 0
+    out = ["| scenario | route records | changed | DS drive on − stop | gained a collision | lost its collisions |",
+           "|---|---|---|---|---|---|"]
+    for name in sorted(rows):
+        n, changed, d, gained, lost = rows[name]
+        out.append(f"| {name} | {n} | {changed} | {np.mean(d):+.2f} | {gained} | {lost} |")
+    tot = [sum(r[i] for r in rows.values()) for i in (0, 1, 3, 4)]
+    out.append(f"| all | {tot[0]} | {tot[1]} | {np.mean([x for r in rows.values() for x in r[2]]):+.2f} | {tot[2]} | {tot[3]} |")
+    return "\n".join(out)
+
+
 def rule(runs: dict) -> str:
     seeds = sorted(runs["drive_on"])
     out = [paired_line("", runs, "drive_on", "stop", k) for k in ("DS", "SR", "CRoute")]
     out.append(paired_line(f"{SCENARIO} alone, ", only(runs, SCENARIO), "drive_on", "stop", "DS"))
-    d, ci = mean_ci([runs["stop"][s]["metrics"]["Coll_per_km"] - runs["drive_on"][s]["metrics"]["Coll_per_km"] for s in seeds])
-    out.append(f"- Coll_per_km (fewer is +; per seed, t interval over {len(seeds)} seeds): {d:+.2f} ± {ci:.2f} "
-               f"({'resolved' if abs(d) > ci else 'not resolved'})")
+    for k in PER_SEED:                   # metrics that are no mean over routes: per seed, t interval
+        sign = -1 if k in LOWER_IS_BETTER else 1
+        d, ci = mean_ci([sign * (runs["drive_on"][s]["metrics"][k] - runs["stop"][s]["metrics"][k]) for s in seeds])
+        out.append(f"- {k}{' (fewer is +)' if sign < 0 else ''}, per seed (t interval over {len(seeds)} seeds): "
+                   f"{d:+.2f} ± {ci:.2f} ({'resolved' if abs(d) > ci else 'not resolved'})")
     ds = {rule: [runs[rule][s]["metrics"]["DS"] for s in seeds] for rule in ("stop", "drive_on")}
     out.append(f"- spread of DS over the {len(seeds)} seeds (reported, not tested): sd {np.std(ds['stop'], ddof=1):.2f} "
                f"under the benchmark's rule, {np.std(ds['drive_on'], ddof=1):.2f} with hit vehicles driving on")
@@ -68,6 +96,23 @@ def rule(runs: dict) -> str:
     verdict = "lowers drif's DS" if d - ci > 0 else "raises drif's DS" if d + ci < 0 else "not resolved"
     out.append(f"- the rule (written before the runs): a hit vehicle that stops for good **{verdict}**")
     return "\n".join(out)
+
+
+def expert_line() -> str | None:
+    """The expert (rule-based, no seed) under both rules: its metrics and the routes that changed."""
+    stop = load_runs(os.path.join(HERE, "..")).get("expert", {}).get(0)
+    on = load_runs(HERE).get("expert_drive_on", {}).get(0)
+    if stop is None or on is None:
+        return None
+
+    def rec(r):
+        return {x["route_id"]: (x["scores"], x["infractions"], x["status"]) for x in r["records"]}
+    a, b = rec(stop), rec(on)
+    changed = sum(a[k] != b[k] for k in a)
+    return (f"- the expert (`../runs/expert/seed_0`, the same suite): DS {stop['metrics']['DS']:.2f} under the benchmark's "
+            f"rule, {on['metrics']['DS']:.2f} with hit vehicles driving on (SR {stop['metrics']['SR']:.2f}, "
+            f"{on['metrics']['SR']:.2f}; CRoute {stop['metrics']['CRoute']:.2f}, {on['metrics']['CRoute']:.2f}); "
+            f"{changed} of {len(a)} route records differ ({on['provenance']['wall_time_s']['eval']:.0f} s)")
 
 
 def main():
@@ -79,7 +124,9 @@ def main():
     if missing:
         sys.exit(f"seed {missing[0]} has no committed run in results/more_routes/runs/drif to pair with")
     runs = {"stop": {s: stop[s] for s in here}, "drive_on": here}
-    write_blocks(os.path.join(HERE, "README.md"), [("seeds", seeds_table(runs)), ("rule", rule(runs))])
+    expert = expert_line()
+    write_blocks(os.path.join(HERE, "README.md"),
+                 [("seeds", seeds_table(runs)), ("scenarios", scenarios_table(runs)), ("rule", rule(runs) + ("" if expert is None else "\n" + expert))])
 
 
 if __name__ == "__main__":
