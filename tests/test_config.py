@@ -185,6 +185,34 @@ def test_the_more_routes_runs_are_drif_with_twice_the_training_routes():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) != {}, saved
 
 
+HIT_VEHICLES = sorted(glob.glob(os.path.join(ROOT, "results", "hit_vehicles", "runs", "*", "seed_*", "run.json")))
+
+
+@pytest.mark.skipif(not HIT_VEHICLES, reason="no hit_vehicles runs in this checkout")
+def test_the_hit_vehicles_runs_re_evaluate_the_committed_agents():
+    """results/hit_vehicles/ re-evaluates, with hit vehicles driving on, the four more_routes
+    checkpoints its run.json files name (by the digest each more_routes run evaluated) on the
+    same suite, and the expert: every route of the suite, each run made by drive.py's rule."""
+    made = {}
+    for path in HIT_VEHICLES:
+        with open(path) as f:
+            run = json.load(f)
+        folder = os.path.dirname(path)
+        made[(os.path.basename(os.path.dirname(folder)), int(folder.rsplit("_", 1)[1]))] = run
+        p = run["provenance"]
+        assert p["rule"] == "drive_on" and "--rule drive_on" in p["command"], path
+        base = (os.path.join(ROOT, "results", "more_routes", "runs", "drif", f"seed_{run['seed']}") if run["name"] == "drif_drive_on"
+                else os.path.join(ROOT, "results", "runs", "expert", "seed_0"))
+        with open(os.path.join(base, "run.json")) as f:
+            committed = json.load(f)
+        if run["name"] == "drif_drive_on":
+            assert p["checkpoint_sha256"] == committed["provenance"]["checkpoint_sha256"]["stage2"], path
+        with open(os.path.join(folder, "route_records.json")) as f, open(os.path.join(base, "route_records.json")) as g:
+            ids = [r["route_id"] for r in json.load(f)["_checkpoint"]["records"]]
+            assert ids == [r["route_id"] for r in json.load(g)["_checkpoint"]["records"]] and len(ids) == 220, path
+    assert sorted(made) == [("drif_drive_on", s) for s in range(4)] + [("expert_drive_on", 0)]
+
+
 COMFORT = _saved_configs(os.path.join("comfort", "runs")) + _saved_configs(os.path.join("comfort", "validation", "runs"))
 COMFORT_COMMANDS = {"smooth": ("+smooth=bounds",), "comfort": ("+smooth=comfort",), "val_off": (),
                     "val_bounds": ("+smooth=bounds",),
