@@ -118,18 +118,21 @@ def test_the_more_seeds_runs_are_what_the_default_commands_compose():
         assert int(seed) >= 3 and config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
-REMADE = _saved_configs(os.path.join("cpu_type", "narrow_heads", "runs")) + _saved_configs(os.path.join("cpu_type", "zen5", "runs"))
+#: folder of results/cpu_type/ -> the folder of results/ whose runs it remakes on another CPU type
+REMAKES = {"narrow_heads": "more_seeds", "zen5": "more_seeds", "epyc_f25m1": "."}
+REMADE = [(saved, made) for folder, made in REMAKES.items() for saved in _saved_configs(os.path.join("cpu_type", folder, "runs"))]
 
 
 @pytest.mark.skipif(not REMADE, reason="no remade cpu_type runs in this checkout")
-def test_the_remade_cpu_type_runs_are_the_more_seeds_command():
+def test_the_remade_cpu_type_runs_are_the_committed_command():
     """results/cpu_type/{narrow_heads,zen5}/ hold runs of results/more_seeds/ remade on other CPU
-    types: the same command, so the same config, paths aside."""
+    types, results/cpu_type/epyc_f25m1/ one of results/runs/: the same command, so the same
+    config, paths aside."""
     from drif.run import config_diff
-    assert len(REMADE) == 4                                    # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26
-    for saved in REMADE:
+    assert len(REMADE) == 7        # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; drif, sanity_cruise, expert seed 0 on one of family 25, model 1
+    for saved, folder in REMADE:
         name, seed, made = _made(saved)
-        assert os.path.exists(os.path.join(ROOT, "results", "more_seeds", "runs", name, f"seed_{seed}", "config.yaml")), saved
+        assert os.path.exists(os.path.join(ROOT, "results", folder, "runs", name, f"seed_{seed}", "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 

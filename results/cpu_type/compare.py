@@ -16,7 +16,9 @@ The paired differences use drif.report.paired, as the claims checks do.
 
 Last (block ``narrow``), controls with today's 16-channel heads: `tfpp_single` remade on another
 Xeon (narrow_heads/runs/tfpp_single/seed_<s>) and on an AMD EPYC of family 26 (zen5/runs/...)
-against the family-25 EPYC's run of the same seed in ../more_seeds/runs/ (``REMADE``).
+against the family-25 EPYC's run of the same seed in ../more_seeds/runs/, and `drif` seed 0 remade
+from an empty cache at a later commit on an AVX2 EPYC of family 25, model 1 (epyc_f25m1/runs/...)
+against the sweep's run in ../runs/ (``REMADE``).
 """
 import os
 import sys
@@ -74,8 +76,9 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
     return "\n".join(lines)
 
 
-#: folder here -> the CPU type its remade runs of ../more_seeds/ were made on
-REMADE = {"narrow_heads": "Xeon", "zen5": "EPYC fam. 26"}
+#: folder here -> (the CPU type its remade runs were made on, the folder of the runs they remake)
+REMADE = {"narrow_heads": ("Xeon", "more_seeds"), "zen5": ("EPYC fam. 26", "more_seeds"),
+          "epyc_f25m1": ("EPYC fam. 25 AVX2, at a later commit", ".")}
 
 
 def driven(r: dict) -> dict:
@@ -91,23 +94,47 @@ def same_records(a: list, b: list) -> str:
 
 
 def narrow_table() -> str:
-    epyc = load_runs(os.path.join(HERE, "..", "more_seeds"))
     lines = ["| comparison | seed | CPU (remade) | stage 1 sha256 (remade / EPYC) | stage 2 sha256 (remade / EPYC) "
              "| equal route records | DS | SR | CRoute | DS (remade / EPYC) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
-    for folder, cpu in REMADE.items():
-        remade = load_runs(os.path.join(HERE, folder))
+    for folder, (cpu, made) in REMADE.items():
+        remade, epyc = load_runs(os.path.join(HERE, folder)), load_runs(os.path.join(HERE, "..", made))
         for name in sorted(remade):
             for seed in sorted(remade[name]):
                 x, e = remade[name][seed], epyc[name][seed]
                 runs = {cpu: {seed: x}, "EPYC": {seed: e}}
-                sha = [" / ".join(r["provenance"]["checkpoint_sha256"][k][:8] for r in (x, e)) for k in ("stage1", "stage2")]
+                sha = [" / ".join((r["provenance"]["checkpoint_sha256"] or {}).get(k, "—")[:8] for r in (x, e))
+                       for k in ("stage1", "stage2")]
                 cpuid = x["provenance"]["cpu"].get("cpuid") or {}
                 fam = f" (family {cpuid['cpu family']}, model {cpuid['model']})" if cpuid else ""
                 lines.append(f"| `{name}` {cpu} − EPYC | {seed} | {x['provenance']['cpu']['model']}{fam} | {sha[0]} | {sha[1]} | "
                              f"{same_records(x['records'], e['records'])} | "
                              + " | ".join(paired_cells(runs, cpu, "EPYC"))
                              + f" | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")
+    return "\n".join(lines)
+
+
+#: earlier runs of the default's rows, by the machine that made them: (folder of results/, CPU type)
+EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17"), ("sweep_from_nothing/runs", "AVX2 EPYC"),
+           ("wide_heads_recipe/runs", "AVX2 EPYC"))
+
+
+def f25m1_table() -> str:
+    """Each run of epyc_f25m1/ against every earlier run of its variant and seed that drove the same
+    weights (the same stage-2 sha256, or none: a rule row), by route records equal less wall time."""
+    lines = ["| run | seed | against | its CPU | its commit | equal route records | DS (here / there) |",
+             "|---|---|---|---|---|---|---|"]
+    here = load_runs(os.path.join(HERE, "epyc_f25m1"))
+    earlier = {folder: load_runs(os.path.join(HERE, "..", os.path.dirname(folder))) for folder, _ in EARLIER}
+    for name in sorted(here):
+        for seed, x in sorted(here[name].items()):
+            mine = (x["provenance"]["checkpoint_sha256"] or {}).get("stage2")
+            for folder, cpu in EARLIER:
+                e = earlier[folder].get(name, {}).get(seed)
+                if e is None or (e["provenance"].get("checkpoint_sha256") or {}).get("stage2") != mine:
+                    continue
+                lines.append(f"| `{name}` | {seed} | `../{folder}/` | {cpu} | {e['provenance']['git_sha'][:7]} | "
+                             f"{same_records(x['records'], e['records'])} | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")
     return "\n".join(lines)
 
 
@@ -118,7 +145,8 @@ def main():
             XEON: load_runs(HERE)["drif"]}
     readme = os.path.join(HERE, "README.md")
     write_blocks(readme, (("runs", runs_table(sets)), ("controls", controls_table(sets)),
-                          ("xeon_rows", xeon_rows_table(recipe, sets)), ("narrow", narrow_table())))
+                          ("xeon_rows", xeon_rows_table(recipe, sets)), ("narrow", narrow_table()),
+                          ("f25m1", f25m1_table())))
 
 
 if __name__ == "__main__":
