@@ -106,6 +106,7 @@ def test_an_absent_augment_block_keeps_the_hashes_of_earlier_runs():
     for k in ("force", "progress"):
         c.pop(k)
     c["bench"].pop("workers")
+    c["bench"].pop("contacts")
     c.pop("paths")
     assert config_hash(cfg) == hashlib.sha1(json.dumps(c, sort_keys=True).encode()).hexdigest()[:12]
     assert "augment" not in _train_key(cfg)

@@ -150,6 +150,29 @@ def test_a_hit_vehicle_stops_for_good_unless_it_drives_on():
     assert len(on) > 40 and max(on) > 5.0, "with drive_on the lead should drive off after its hold"
 
 
+def test_the_shove_rule_logs_the_contacts_highway_env_separates_and_drives_the_same():
+    """bench.contacts=shove: highway-env shoves two boxes apart when they would overlap within the
+    next tick (its impact), so the overlap test first sees the ego's contact with the stopped car a
+    tick late, or never. The shove rule logs it when the shove happens, and changes no position."""
+    r = route_of("StoppedVehicle")
+    runs = {}
+    for rule in ("overlap", "shove"):
+        env = DrifEnv(config={"route": r, "contacts": rule})
+        agent, ctl, path = SanityCruise(), Controller(), []
+        agent.reset(r)
+        obs, done = env.observe(), False
+        while not done:
+            out = agent.act(obs, env.privileged() if agent.privileged else None)
+            obs, _, done, _, _ = env.step(ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed")))
+            path.append(tuple(env.vehicle.position))
+        runs[rule] = path, [(e["t"], e["actor_id"]) for e in env.events if e["type"] == "collision"]
+    (path_o, hits_o), (path_s, hits_s) = runs["overlap"], runs["shove"]
+    assert path_o == path_s                                    # the rule only counts
+    assert hits_o and set(hits_o) < set(hits_s)               # every overlap contact, and more
+    first = min(hits_o)
+    assert min(hits_s) < first and min(hits_s)[1] == first[1]  # the same car, a tick before the overlap
+
+
 def test_cut_in_really_cuts_in():
     r = route_of("CutIn")
     env = drive(r, Expert(), until=25)

@@ -143,6 +143,10 @@ class BenchConfig:
     workers: int = 0                  # 0 = all cores
     suite_file: Optional[str] = None  # read the suite from this JSON file instead of generating it
     scenarios: Optional[List[str]] = None   # restrict to these scenario types
+    # the collision monitor: "overlap" counts a contact when the ego's box overlaps another's;
+    # "shove" also when highway-env shoved the two apart because they would overlap within the
+    # next tick (its anticipatory separation, which the overlap test never sees)
+    contacts: str = "overlap"
 
 
 @dataclass
@@ -188,7 +192,7 @@ ABSENT_AT = {"train.augment": None, "data.perturb": None, "agent.checkpoint": No
              "model.heads.aux.hidden": 32, "model.heads.static.hidden": 32, "model.heads.risk.hidden": 32,
              "model.heads.plan.decoder": "mlp", "model.heads.plan.path": None, "data.waypoint_dt": 0.5,
              "train.stage1.schedule": "epoch", "train.stage2.schedule": "epoch",
-             "train.stage1.ema": None, "train.stage2.ema": None}
+             "train.stage1.ema": None, "train.stage2.ema": None, "bench.contacts": "overlap"}
 
 
 def without_absent(c: dict, keys=ABSENT_AT) -> dict:

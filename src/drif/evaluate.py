@@ -21,17 +21,20 @@ from drif.control import Controller
 AgentFactory = Callable[[], "object"]
 
 
-def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = None) -> dict:
+def run_route(route: dict, make_agent: AgentFactory, on_tick: Callable | None = None,
+              contacts: str = "overlap") -> dict:
     """Drive one route with a fresh agent; returns the route log (see drif.scoring).
 
     ``on_tick(env, obs, out)``, if given, is called before every step with the observation and
-    the agent's output (data collection records frames this way)."""
+    the agent's output (data collection records frames this way). ``contacts`` is the collision
+    monitor's rule (``bench.contacts``): ``"shove"`` also logs the contacts highway-env separates
+    before the boxes overlap."""
     from drif.sim.env import DrifEnv
     t0 = time.time()
     env = None
     try:
         agent = make_agent()
-        env = DrifEnv(config={"route": route, "sensor": getattr(agent, "sensor", None)})
+        env = DrifEnv(config={"route": route, "sensor": getattr(agent, "sensor", None), "contacts": contacts})
         agent.reset(route)
         ctl = Controller(smooth=getattr(agent, "smooth", None))   # the agent's comfort limits, if it has any
         obs = env.initial_obs
@@ -105,6 +108,7 @@ def _indexed(kx):
 
 
 def evaluate(routes: list[dict], make_agent: AgentFactory, workers: int = 0,
-             progress: bool = True, desc: str = "routes") -> list[dict]:
+             progress: bool = True, desc: str = "routes", contacts: str = "overlap") -> list[dict]:
     """Run every route; returns the logs in suite order. ``workers`` 0 = all cores."""
-    return parallel_map(functools.partial(run_route, make_agent=make_agent), routes, workers, progress, desc, "route")
+    return parallel_map(functools.partial(run_route, make_agent=make_agent, contacts=contacts), routes, workers,
+                        progress, desc, "route")

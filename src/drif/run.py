@@ -75,6 +75,9 @@ def validate(cfg: DictConfig) -> None:
     unknown = [s for s in (cfg.bench.scenarios or []) if s not in SCENARIOS]
     if unknown:
         raise ConfigError(f"bench.scenarios: unknown scenario types {unknown}; use some of {', '.join(sorted(SCENARIOS))}")
+    if cfg.bench.contacts not in CONTACTS:
+        raise ConfigError(f"bench.contacts={cfg.bench.contacts!r}: use one of {', '.join(CONTACTS)} "
+                          "(overlap: the boxes overlap; shove: also highway-env's separation before they would)")
     from drif.sim.env import DT
     period, dt = int(cfg.data.stride) * DT, float(cfg.data.waypoint_dt)
     if dt != LEGACY_WAYPOINT_DT and (dt <= 0 or abs(dt / period - round(dt / period)) > 1e-6):
@@ -107,6 +110,8 @@ RULE_BASED_IGNORES = ("data", "model", "train", "scale.train_routes", "scale.sta
 
 #: Keys a run's results do not depend on: run control, and where results and caches live (the
 #: caches are content-addressed, so a run moved to another results folder still matches).
+#: the collision monitor's rules (bench.contacts)
+CONTACTS = ("overlap", "shove")
 RUN_CONTROL = ("force", "progress", "bench.workers", "paths")
 
 
@@ -384,7 +389,10 @@ def run(cfg: DictConfig) -> dict:
         options = {k: agent[k] for k in ("creep", "smooth") if agent.get(k)}   # those at "as before" key nothing
         make_agent = AgentFromCheckpoint(train_info["ckpt"], **options)
     else:
-        make_agent, options = agent_factory(cfg.agent.kind), None
+        make_agent, options = agent_factory(cfg.agent.kind), {}
+    if cfg.bench.contacts != "overlap":       # the monitor's rule keys the evaluation; "overlap" keys nothing
+        options = dict(options, contacts=cfg.bench.contacts)
+    options = options or None
     t0 = time.time()
     routes = suite_for(cfg)
     write_suite(routes, os.path.join(out, "suite.json"))
@@ -402,7 +410,8 @@ def run(cfg: DictConfig) -> dict:
                 eval_info["built_in_s"] = json.load(f)["wall_s"]
     else:
         print(f"[drif] {cfg.name} seed {cfg.seed}: evaluating {len(routes)} routes -> {out}")
-        logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes")
+        logs = evaluate(routes, make_agent, cfg.bench.workers, cfg.progress, desc=f"{cfg.name} routes",
+                        contacts=cfg.bench.contacts)
         os.makedirs(edir, exist_ok=True)
         _atomic_text(os.path.join(edir, "meta.json"), json.dumps({"wall_s": round(time.time() - t0, 1)}))
         _atomic_text(logs_path, json.dumps(scoring._json_safe(logs)))

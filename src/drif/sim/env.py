@@ -66,12 +66,25 @@ class DrifRoad(Road):
     the half diagonals plus ``speed * dt``: no contact, nothing changes). Here that pre-check is
     done for all pairs at once, with :data:`PRECHECK_SLACK_M` of slack, and ``handle_collisions``
     runs, in highway-env's order, on the pairs that pass; the result is the same as
-    ``Road.step``'s, bit for bit."""
+    ``Road.step``'s, bit for bit.
+
+    It also notes, in ``shoves``, each pair of the step whose ``handle_collisions`` set an impact:
+    highway-env's anticipatory separation, for boxes that overlap or would within ``dt`` at their
+    velocities (it reads what the call wrote, and changes nothing)."""
+
+    shoves: list = []
+
+    def _handle(self, a, b, dt: float) -> None:
+        before = (a.impact, b.impact)
+        a.handle_collisions(b, dt)
+        if a.impact is not before[0] or b.impact is not before[1]:
+            self.shoves.append((a, b))
 
     def step(self, dt: float) -> None:
         for vehicle in self.vehicles:
             vehicle.step(dt)
         vs, objs = self.vehicles, self.objects
+        self.shoves = []
         if not vs:
             return
         xy = np.array([v.position for v in vs], float).reshape(-1, 2)
@@ -84,10 +97,10 @@ class DrifRoad(Road):
             near_obj = ~(_pair_distances(xy, oxy) > reach[:, None] + ohalf[None, :])
         for i, vehicle in enumerate(vs):
             for j in np.flatnonzero(near[i, i + 1:]):
-                vehicle.handle_collisions(vs[i + 1 + j], dt)
+                self._handle(vehicle, vs[i + 1 + j], dt)
             if objs:
                 for j in np.flatnonzero(near_obj[i]):
-                    vehicle.handle_collisions(objs[j], dt)
+                    self._handle(vehicle, objs[j], dt)
 
 
 class DrifEnv(AbstractEnv):
@@ -104,6 +117,7 @@ class DrifEnv(AbstractEnv):
             "route": None, "screen_width": 600, "screen_height": 600, "scaling": 4.0,
             "centering_position": [0.5, 0.5], "max_vehicles": 22,
             "sensor": None,   # {"grid", "sensor", "stride", "seed"}: add the BEV sensor tensor to obs
+            "contacts": "overlap",   # or "shove": also log a contact highway-env separated before overlap
         })
         return cfg
 
@@ -239,6 +253,16 @@ class DrifEnv(AbstractEnv):
         e.update(kw)
         self.events.append(e)
 
+    def _contact(self, o, k: int) -> None:
+        """A collision event of the ego with ``o``, the ``k``-th static object of the road if it is one."""
+        kind = "layout" if isinstance(o, Obstacle) else "vehicle"
+        # vehicles carry a uid; a static object is 10,000 + its index on the road (the same in
+        # every process, unlike id(o), so two cones never share an id by chance)
+        aid = o.uid if hasattr(o, "uid") else 10_000 + k
+        self._event("collision", kind=kind, actor_id=int(aid),
+                    actor_type="static.cone" if kind == "layout" else f"vehicle.{getattr(o, 'kind', 'car')}",
+                    ego_speed=float(self.vehicle.speed))
+
     def _monitor(self) -> None:
         ego = self.vehicle
         self.odometer += ego.speed * DT
@@ -255,21 +279,26 @@ class DrifEnv(AbstractEnv):
         # first: only the objects it keeps are checked exactly
         oxy = np.array([o.position for o in others], float).reshape(-1, 2)
         close = np.flatnonzero(~(_pair_distances(np.asarray(ego.position, float)[None], oxy)[0] > 12 + PRECHECK_SLACK_M))
+        touched = set()
         for k in close:
             o = others[k]
             if o is ego or np.linalg.norm(o.position - ego.position) > 12:
                 continue
             hit = ego._is_colliding(o, 0)[0]
             if hit:
-                kind = "layout" if isinstance(o, Obstacle) else "vehicle"
-                # vehicles carry a uid; a static object is 10,000 + its index on the road (the same in
-                # every process, unlike id(o), so two cones never share an id by chance)
-                aid = o.uid if hasattr(o, "uid") else 10_000 + k - n_veh
-                self._event("collision", kind=kind, actor_id=int(aid),
-                            actor_type="static.cone" if kind == "layout" else f"vehicle.{getattr(o, 'kind', 'car')}",
-                            ego_speed=float(ego.speed))
+                touched.add(id(o))
+                self._contact(o, k - n_veh)
                 if isinstance(o, Actor):
                     o.crashed = True
+        if self.config["contacts"] == "shove":
+            # a pair highway-env shoved apart before its boxes overlapped: a contact CARLA would see.
+            # Logged only; the drive is the same as under "overlap" (highway-env marks the shoved
+            # vehicle crashed itself, at its next step)
+            for a, b in self.road.shoves:
+                o = b if a is ego else a if b is ego else None
+                if o is not None and id(o) not in touched:
+                    touched.add(id(o))
+                    self._contact(o, self.road.objects.index(o) if isinstance(o, Obstacle) else -1)
         acts = self.traffic.actors
         if len(acts) > 1:
             axy = np.array([a.position for a in acts], float)
