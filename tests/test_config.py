@@ -136,6 +136,29 @@ def test_the_remade_cpu_type_runs_are_the_committed_command():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
+CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
+
+
+@pytest.mark.skipif(not CONTACT_RUNS, reason="no contacts runs in this checkout")
+def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
+    """results/contacts/ re-evaluates results/cpu_type/epyc_f25m1/'s agents, the same weights
+    (drif: that run's checkpoint, by sha256), with ``bench.contacts=shove`` and nothing else changed."""
+    from drif.run import config_diff
+    assert sorted(_made(s)[0] for s in CONTACT_RUNS) == ["drif", "expert", "sanity_cruise"]
+    for saved in CONTACT_RUNS:
+        name, seed, made = _made(saved)
+        diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
+        assert diff.pop("bench.contacts") == ("shove", "<absent: overlap>"), saved
+        if name == "drif":
+            assert list(diff) == ["agent.checkpoint"], saved
+        else:
+            assert diff == {}, saved
+        with open(os.path.join(os.path.dirname(saved), "run.json")) as f, \
+                open(os.path.join(ROOT, "results", "cpu_type", "epyc_f25m1", "runs", name, f"seed_{seed}", "run.json")) as g:
+            sha = [(json.load(h)["provenance"].get("checkpoint_sha256") or {}).get("stage2") for h in (f, g)]
+        assert sha[0] == sha[1] and (sha[0] is None) == (name != "drif"), saved
+
+
 #: results/<folder>/ -> the override its README's commands add to a row and the seeds they made
 #: of each row, each paired with the narrow-head 2-epoch run of the same row and seed
 #: (results/runs/ for the default's seeds 0-2, results/more_seeds/ for 3 and up)
@@ -422,6 +445,17 @@ def test_a_crash_in_a_sweep_is_kept_in_error_txt_and_cleared_when_the_run_succee
 def test_unknown_scenario_types_fail_before_anything_runs():
     with pytest.raises(ConfigError, match=r"bench.scenarios: unknown scenario types \['Nope'\]; use some of .*HardBrake"):
         validate(_compose("scale=smoke", "bench.scenarios=[HardBrake,Nope]"))
+
+
+def test_the_contact_rule_is_checked_and_keys_the_evaluation_only_when_it_counts_shoves():
+    from drif.run import config_hash, eval_key
+    with pytest.raises(ConfigError, match=r"bench.contacts='touch': use one of overlap, shove"):
+        validate(_compose("scale=smoke", "bench.contacts=touch"))
+    validate(_compose("scale=smoke", "bench.contacts=shove"))
+    assert config_hash(_compose("seed=3")) == config_hash(_compose("seed=3", "bench.contacts=overlap"))  # as before
+    assert config_hash(_compose("seed=3")) != config_hash(_compose("seed=3", "bench.contacts=shove"))
+    routes = [{"route_id": "r"}]
+    assert eval_key(routes, "expert", None) != eval_key(routes, "expert", None, {"contacts": "shove"})
 
 
 def test_importing_drif_pins_numpy_before_it_loads_and_numpy_honours_the_variable():
