@@ -18,15 +18,10 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
 
-from drif.report import load_runs, paired_cells, write_blocks  # noqa: E402
+from drif.report import driven, load_runs, paired_cells, write_blocks  # noqa: E402
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
-
-
-def driven(r: dict) -> dict:
-    """A route record less its wall time, which no two runs share."""
-    return {**r, "meta": {k: v for k, v in r["meta"].items() if k != "duration_system"}}
 
 
 def collided(r: dict) -> bool:

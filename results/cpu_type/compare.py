@@ -28,7 +28,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import load_runs, paired_cells, write_blocks  # noqa: E402
+from drif.report import driven, load_runs, paired_cells, write_blocks  # noqa: E402
 
 PRE, CUR, XEON = "drif (EPYC, before f6a1bb3)", "drif (EPYC, current)", "drif (Xeon)"
 
@@ -79,11 +79,6 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
 #: folder here -> (the CPU type its remade runs were made on, the folder of the runs they remake)
 REMADE = {"narrow_heads": ("Xeon", "more_seeds"), "zen5": ("EPYC fam. 26", "more_seeds"),
           "epyc_f25m1": ("EPYC fam. 25 AVX2, at a later commit", ".")}
-
-
-def driven(r: dict) -> dict:
-    """A route record less its wall time (``meta.duration_system``), which no two runs share."""
-    return {**r, "meta": {k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}}
 
 
 def same_records(a: list, b: list) -> str:

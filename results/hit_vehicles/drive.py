@@ -30,6 +30,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 from drif import scoring  # noqa: E402
 from drif.agents.drif_agent import AgentFromCheckpoint  # noqa: E402
 from drif.evaluate import parallel_map, run_route  # noqa: E402
+from drif.report import driven  # noqa: E402
 from drif.run import _atomic_text, agent_factory, cpu_level, git_sha  # noqa: E402
 from drif.sim.routes import read_suite  # noqa: E402
 
@@ -66,9 +67,7 @@ def records(folder: str) -> dict:
     """route_id -> record of ``folder``'s route_records.json, wall time left out."""
     with open(os.path.join(folder, "route_records.json")) as f:
         recs = json.load(f)["_checkpoint"]["records"]
-    for r in recs:
-        r["meta"].pop("duration_system")
-    return {r["route_id"]: r for r in recs}
+    return {r["route_id"]: driven(r) for r in recs}
 
 
 def main():

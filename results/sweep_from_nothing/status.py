@@ -26,17 +26,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import RULE_ROWS, load_runs, paired_cells, sweep_projection, wall_times, write_blocks  # noqa: E402
+from drif.report import RULE_ROWS, driven, load_runs, paired_cells, sweep_projection, wall_times, write_blocks  # noqa: E402
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..", "wide_heads_recipe")
 BUDGET_H = 6.0                         # the issue's bound for the default sweep on 2 cores
-
-
-def _driving(records: list) -> list:
-    """Route records without their wall time (``meta.duration_system``), the one field that
-    changes between two runs that drove the same."""
-    return [dict(r, meta={k: v for k, v in r.get("meta", {}).items() if k != "duration_system"}) for r in records]
 
 
 def job_rows(folder: str = HERE) -> list[dict]:
@@ -73,7 +67,7 @@ def compare_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
             pa, pb = a["provenance"], b["provenance"]
             ca, cb = pa.get("checkpoint_sha256"), pb.get("checkpoint_sha256")
             ck = "--" if name in RULE_ROWS else ("equal" if ca == cb else "differ") if (ca and cb) else "not recorded there"
-            rec = "identical" if _driving(a["records"]) == _driving(b["records"]) else "differ"
+            rec = "identical" if list(map(driven, a["records"])) == list(map(driven, b["records"])) else "differ"
             same += rec == "identical"
             out.append(f"| `{name}` | {seed} | {(pb.get('git_sha') or '?')[:7]} | {pb['cpu'].get('model', '?')} | "
                        f"{'equal' if pa['config_hash'] == pb['config_hash'] else 'differ'} | {ck} | {rec} | "

@@ -74,6 +74,12 @@ def load_runs(results: str) -> dict:
     return runs
 
 
+def driven(record: dict) -> dict:
+    """A route record less its wall time (``meta.duration_system``), the one field that differs
+    between two runs that drove the same: compare these to ask whether two runs drove alike."""
+    return {**record, "meta": {k: v for k, v in record.get("meta", {}).items() if k != "duration_system"}}
+
+
 def merge_runs(*folders: str) -> dict:
     """``load_runs`` of several results folders, merged seed by seed (the default's seeds 0-2 in
     ``results/`` and more seeds elsewhere). A (name, seed) in two of them is an error, named."""
