@@ -22,9 +22,10 @@ def route_of(scenario, k=0, seed=2024):
     return [r for r in make_suite(seed, 220) if r["scenario"] == scenario][k]
 
 
-def drive(route, agent, until=None, hook=None):
-    """Run ``agent`` on ``route``; ``hook(env)`` is called after every tick."""
-    env = DrifEnv(config={"route": route})
+def drive(route, agent, until=None, hook=None, **config):
+    """Run ``agent`` on ``route``; ``hook(env)`` is called after every tick. ``config``: more of
+    DrifEnv's config (``contacts=...``)."""
+    env = DrifEnv(config={"route": route, **config})
     agent.reset(route)
     ctl = Controller()
     obs, done = env.observe(), False
@@ -157,14 +158,8 @@ def test_the_shove_rule_logs_the_contacts_highway_env_separates_and_drives_the_s
     r = route_of("StoppedVehicle")
     runs = {}
     for rule in ("overlap", "shove"):
-        env = DrifEnv(config={"route": r, "contacts": rule})
-        agent, ctl, path = SanityCruise(), Controller(), []
-        agent.reset(r)
-        obs, done = env.observe(), False
-        while not done:
-            out = agent.act(obs, env.privileged() if agent.privileged else None)
-            obs, _, done, _, _ = env.step(ctl(out["waypoints"], env.vehicle.speed, out.get("target_speed")))
-            path.append(tuple(env.vehicle.position))
+        path = []
+        env = drive(r, SanityCruise(), hook=lambda e: path.append(tuple(e.vehicle.position)), contacts=rule)
         runs[rule] = path, [(e["t"], e["actor_id"]) for e in env.events if e["type"] == "collision"]
     (path_o, hits_o), (path_s, hits_s) = runs["overlap"], runs["shove"]
     assert path_o == path_s                                    # the rule only counts
