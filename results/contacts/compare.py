@@ -6,8 +6,9 @@ against the benchmark's ``overlap``.
 
 Runs: ``runs/<agent>/seed_0`` here (``bench.contacts=shove``) and
 ``../cpu_type/epyc_f25m1/runs/<agent>/seed_0`` (the same agents, the same suite, the same
-machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``) and
-`drif`'s scenario types (``scenarios``).
+machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``),
+`drif`'s scenario types (``scenarios``) and, for each pair of Table I's
+four learned rows, what the rule changes in it (``rows``).
 """
 import os
 import sys
@@ -18,10 +19,13 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
 
-from drif.report import driven, load_runs, paired_cells, write_blocks  # noqa: E402
+from drif.report import driven, load_runs, paired_cells, paired_stats, per_route, write_blocks  # noqa: E402
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
+#: every pair of Table I's four learned rows, the better by the paper's DS first (the first three: Table I's claims)
+COMPARISONS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"),
+               ("tfpp", "drif_single"), ("tfpp", "tfpp_single"), ("drif_single", "tfpp_single"))
 
 
 def collided(r: dict) -> bool:
@@ -64,10 +68,41 @@ def scenarios_table(x: dict, e: dict) -> str:
     return "\n".join(lines)
 
 
+def change(here: dict, base: dict, a: str, b: str, metric: str) -> tuple:
+    """What the rule changes in the comparison a − b, per route: (a's shove − overlap) − (b's
+    shove − overlap), sign-flipped for fewer-is-better as drif.report.paired does; mean and
+    route-level 95 % interval (one seed)."""
+    sign = -1 if metric == "CRoute" else 1
+    v = {(n, rule): per_route(runs[n][0]["records"], metric) for n in (a, b) for rule, runs in (("shove", here), ("overlap", base))}
+    ids = sorted(set.intersection(*(set(x) for x in v.values())))
+    d = [sign * ((v[a, "shove"][i] - v[a, "overlap"][i]) - (v[b, "shove"][i] - v[b, "overlap"][i])) for i in ids]
+    mean, ci, _, _ = paired_stats(d, [sum(d) / len(d)])
+    return mean, ci
+
+
+def rows_table(here: dict, base: dict) -> str:
+    lines = ["| comparison (seed 0) | A − B overlap: DS | SR | CRoute | A − B shove: DS | SR | CRoute "
+             "| change (shove − overlap): DS | SR | CRoute | reordered on DS |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for a, b in COMPARISONS:
+        if not all(n in here and n in base for n in (a, b)):
+            lines.append(f"| `{a}` − `{b}` | " + " | ".join(["--"] * 9) + " | -- |")
+            continue
+        rule = {r: paired_cells({"A": {0: runs[a][0]}, "B": {0: runs[b][0]}}, "A", "B") for r, runs in (("overlap", base), ("shove", here))}
+        moved = [change(here, base, a, b, m) for m in ("DS", "SR", "CRoute")]
+        flip = (here[a][0]["metrics"]["DS"] - here[b][0]["metrics"]["DS"]) * (base[a][0]["metrics"]["DS"] - base[b][0]["metrics"]["DS"]) < 0
+        lines.append(f"| `{a}` − `{b}` | " + " | ".join(rule["overlap"] + rule["shove"])
+                     + " | " + " | ".join(f"{m:+.2f} ± {ci:.2f}{' (resolved)' if abs(m) > ci else ''}" for m, ci in moved)
+                     + f" | {'yes' if flip else 'no'} |")
+    return ("\n".join(lines) + "\n\nEach cell: mean ± route-level 95 % interval over the 220 routes of one seed (no seed-to-seed "
+            "spread in it). CRoute: fewer is better, so a positive difference means A has fewer.")
+
+
 def main():
     here, base = load_runs(HERE), load_runs(BASE)
     write_blocks(os.path.join(HERE, "README.md"), (("agents", agents_table(here, base)),
-                                                   ("scenarios", scenarios_table(here["drif"][0], base["drif"][0]))))
+                                                   ("scenarios", scenarios_table(here["drif"][0], base["drif"][0])),
+                                                   ("rows", rows_table(here, base))))
 
 
 if __name__ == "__main__":
