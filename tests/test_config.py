@@ -126,10 +126,10 @@ REMADE = [(saved, made) for folder, made in REMAKES.items() for saved in _saved_
 @pytest.mark.skipif(not REMADE, reason="no remade cpu_type runs in this checkout")
 def test_the_remade_cpu_type_runs_are_the_committed_command():
     """results/cpu_type/{narrow_heads,zen5}/ hold runs of results/more_seeds/ remade on other CPU
-    types, results/cpu_type/epyc_f25m1/ one of results/runs/: the same command, so the same
+    types, results/cpu_type/epyc_f25m1/ runs of results/runs/: the same command, so the same
     config, paths aside."""
     from drif.run import config_diff
-    assert len(REMADE) == 7        # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; drif, sanity_cruise, expert seed 0 on one of family 25, model 1
+    assert len(REMADE) == 10       # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; Table I's four learned rows, sanity_cruise, expert seed 0 on one of family 25, model 1
     for saved, folder in REMADE:
         name, seed, made = _made(saved)
         assert os.path.exists(os.path.join(ROOT, "results", folder, "runs", name, f"seed_{seed}", "config.yaml")), saved
@@ -141,10 +141,11 @@ CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
 
 @pytest.mark.skipif(not CONTACT_RUNS, reason="no contacts runs in this checkout")
 def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
-    """results/contacts/ re-evaluates results/cpu_type/epyc_f25m1/'s agents, the same weights
-    (drif: that run's checkpoint, by sha256), with ``bench.contacts=shove`` and nothing else changed."""
+    """results/contacts/ re-evaluates results/cpu_type/epyc_f25m1/'s agents, the same weights (by
+    sha256: drif through that run's checkpoint, the other learned rows retrained to its bytes), with
+    ``bench.contacts=shove`` and nothing else changed."""
     from drif.run import config_diff
-    assert sorted(_made(s)[0] for s in CONTACT_RUNS) == ["drif", "expert", "sanity_cruise"]
+    assert sorted(_made(s)[0] for s in CONTACT_RUNS) == ["drif", "drif_single", "expert", "sanity_cruise", "tfpp", "tfpp_single"]
     for saved in CONTACT_RUNS:
         name, seed, made = _made(saved)
         diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
@@ -156,7 +157,7 @@ def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
         with open(os.path.join(os.path.dirname(saved), "run.json")) as f, \
                 open(os.path.join(ROOT, "results", "cpu_type", "epyc_f25m1", "runs", name, f"seed_{seed}", "run.json")) as g:
             sha = [(json.load(h)["provenance"].get("checkpoint_sha256") or {}).get("stage2") for h in (f, g)]
-        assert sha[0] == sha[1] and (sha[0] is None) == (name != "drif"), saved
+        assert sha[0] == sha[1] and (sha[0] is None) == name.startswith(("expert", "sanity")), saved
 
 
 #: results/<folder>/ -> the override its README's commands add to a row and the seeds they made

@@ -8,7 +8,8 @@ Runs: ``runs/<agent>/seed_0`` here (``bench.contacts=shove``) and
 ``../cpu_type/epyc_f25m1/runs/<agent>/seed_0`` (the same agents, the same suite, the same
 machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
-four learned rows, what the rule changes in it (``rows``).
+four learned rows, what the rule changes in it (``rows``), and each learned row's change per
+scenario type (``scenario_rows``).
 """
 import os
 import sys
@@ -68,6 +69,24 @@ def scenarios_table(x: dict, e: dict) -> str:
     return "\n".join(lines)
 
 
+LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single")
+
+
+def scenario_rows_table(here: dict, base: dict) -> str:
+    """Per scenario type and learned row: DS shove − overlap, and the routes that gained a collision."""
+    rows = [n for n in LEARNED if n in here and n in base]
+    p = {n: pairs(here[n][0], base[n][0]) for n in rows}
+    lines = ["| scenario | routes | " + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
+    for s in sorted({a["scenario_name"] for a, _ in p[rows[0]]}) + ["all"]:
+        cells = []
+        for n in rows:
+            sel = [(a, b) for a, b in p[n] if s in ("all", a["scenario_name"])]
+            d = [a["scores"]["score_composed"] - b["scores"]["score_composed"] for a, b in sel]
+            cells.append(f"{np.mean(d):+.2f} ({sum(collided(a) and not collided(b) for a, b in sel)})")
+        lines.append(f"| {s} | {len(sel)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n\nEach cell: DS shove − overlap over the scenario's routes (in brackets, the routes that gained their first collision)."
+
+
 def change(here: dict, base: dict, a: str, b: str, metric: str) -> tuple:
     """What the rule changes in the comparison a − b, per route: (a's shove − overlap) − (b's
     shove − overlap), sign-flipped for fewer-is-better as drif.report.paired does; mean and
@@ -102,7 +121,8 @@ def main():
     here, base = load_runs(HERE), load_runs(BASE)
     write_blocks(os.path.join(HERE, "README.md"), (("agents", agents_table(here, base)),
                                                    ("scenarios", scenarios_table(here["drif"][0], base["drif"][0])),
-                                                   ("rows", rows_table(here, base))))
+                                                   ("rows", rows_table(here, base)),
+                                                   ("scenario_rows", scenario_rows_table(here, base))))
 
 
 if __name__ == "__main__":
