@@ -41,20 +41,21 @@ def pairs(x: dict, e: dict) -> list:
 
 
 def agents_table(here: dict, base: dict) -> str:
-    lines = ["| agent | checkpoint (stage 2) | records changed | gained a collision | "
+    lines = ["| agent | seed | checkpoint (stage 2) | records changed | gained a collision | "
              + " | ".join(f"{m} overlap / shove" for m in METRICS) + " | "
              + " | ".join(f"{m} shove − overlap" for m in ("DS", "SR", "CRoute")) + " |",
-             "|---|---|---|---|" + "---|" * (len(METRICS) + 3)]
+             "|---|---|---|---|---|" + "---|" * (len(METRICS) + 3)]
     for name in sorted(here):
-        x, e = here[name][0], base[name][0]
-        sha = [(r["provenance"].get("checkpoint_sha256") or {}).get("stage2") for r in (x, e)]
-        assert sha[0] == sha[1], f"{name}: the two runs drove other weights"
-        p = pairs(x, e)
-        runs = {"shove": {0: x}, "overlap": {0: e}}
-        lines.append(f"| `{name}` | {sha[0][:8] if sha[0] else '—'} | {sum(driven(a) != driven(b) for a, b in p)}/{len(p)} | "
-                     f"{sum(collided(a) and not collided(b) for a, b in p)} | "
-                     + " | ".join(f"{e['metrics'][m]:.2f} / {x['metrics'][m]:.2f}" for m in METRICS) + " | "
-                     + " | ".join(paired_cells(runs, "shove", "overlap")) + " |")
+        for seed in sorted(here[name]):
+            x, e = here[name][seed], base[name][seed]
+            sha = [(r["provenance"].get("checkpoint_sha256") or {}).get("stage2") for r in (x, e)]
+            assert sha[0] == sha[1], f"{name} seed {seed}: the two runs drove other weights"
+            p = pairs(x, e)
+            runs = {"shove": {seed: x}, "overlap": {seed: e}}
+            lines.append(f"| `{name}` | {seed} | {sha[0][:8] if sha[0] else '—'} | {sum(driven(a) != driven(b) for a, b in p)}/{len(p)} | "
+                         f"{sum(collided(a) and not collided(b) for a, b in p)} | "
+                         + " | ".join(f"{e['metrics'][m]:.2f} / {x['metrics'][m]:.2f}" for m in METRICS) + " | "
+                         + " | ".join(paired_cells(runs, "shove", "overlap")) + " |")
     return "\n".join(lines) + "\n\nCRoute and Coll_per_km: fewer is better, so a positive difference means fewer."
 
 
@@ -73,7 +74,7 @@ LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single")
 
 
 def scenario_rows_table(here: dict, base: dict) -> str:
-    """Per scenario type and learned row: DS shove − overlap, and the routes that gained a collision."""
+    """Per scenario type and learned row at seed 0: DS shove − overlap, and the routes that gained a collision."""
     rows = [n for n in LEARNED if n in here and n in base]
     p = {n: pairs(here[n][0], base[n][0]) for n in rows}
     lines = ["| scenario | routes | " + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
@@ -87,34 +88,44 @@ def scenario_rows_table(here: dict, base: dict) -> str:
     return "\n".join(lines) + "\n\nEach cell: DS shove − overlap over the scenario's routes (in brackets, the routes that gained their first collision)."
 
 
-def change(here: dict, base: dict, a: str, b: str, metric: str) -> tuple:
+def change(here: dict, base: dict, a: str, b: str, metric: str, seeds: list) -> tuple:
     """What the rule changes in the comparison a − b, per route: (a's shove − overlap) − (b's
-    shove − overlap), sign-flipped for fewer-is-better as drif.report.paired does; mean and
-    route-level 95 % interval (one seed)."""
+    shove − overlap), sign-flipped for fewer-is-better as drif.report.paired does, pooled over
+    ``seeds``; mean and 95 % interval (drif.report.paired_stats: route-level, or over the seeds'
+    means where that is wider)."""
     sign = -1 if metric == "CRoute" else 1
-    v = {(n, rule): per_route(runs[n][0]["records"], metric) for n in (a, b) for rule, runs in (("shove", here), ("overlap", base))}
-    ids = sorted(set.intersection(*(set(x) for x in v.values())))
-    d = [sign * ((v[a, "shove"][i] - v[a, "overlap"][i]) - (v[b, "shove"][i] - v[b, "overlap"][i])) for i in ids]
-    mean, ci, _, _ = paired_stats(d, [sum(d) / len(d)])
+    diffs, per_seed = [], []
+    for seed in seeds:
+        v = {(n, rule): per_route(runs[n][seed]["records"], metric) for n in (a, b) for rule, runs in (("shove", here), ("overlap", base))}
+        ids = sorted(set.intersection(*(set(x) for x in v.values())))
+        d = [sign * ((v[a, "shove"][i] - v[a, "overlap"][i]) - (v[b, "shove"][i] - v[b, "overlap"][i])) for i in ids]
+        diffs += d
+        per_seed.append(float(np.mean(d)))
+    mean, ci, _, _ = paired_stats(diffs, per_seed)
     return mean, ci
 
 
 def rows_table(here: dict, base: dict) -> str:
-    lines = ["| comparison (seed 0) | A − B overlap: DS | SR | CRoute | A − B shove: DS | SR | CRoute "
+    lines = ["| comparison | seed | A − B overlap: DS | SR | CRoute | A − B shove: DS | SR | CRoute "
              "| change (shove − overlap): DS | SR | CRoute | reordered on DS |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for a, b in COMPARISONS:
-        if not all(n in here and n in base for n in (a, b)):
-            lines.append(f"| `{a}` − `{b}` | " + " | ".join(["--"] * 9) + " | -- |")
+        seeds = sorted(set.intersection(*(set(runs.get(n, {})) for n in (a, b) for runs in (here, base))))
+        if not seeds:
+            lines.append(f"| `{a}` − `{b}` | -- | " + " | ".join(["--"] * 9) + " | -- |")
             continue
-        rule = {r: paired_cells({"A": {0: runs[a][0]}, "B": {0: runs[b][0]}}, "A", "B") for r, runs in (("overlap", base), ("shove", here))}
-        moved = [change(here, base, a, b, m) for m in ("DS", "SR", "CRoute")]
-        flip = (here[a][0]["metrics"]["DS"] - here[b][0]["metrics"]["DS"]) * (base[a][0]["metrics"]["DS"] - base[b][0]["metrics"]["DS"]) < 0
-        lines.append(f"| `{a}` − `{b}` | " + " | ".join(rule["overlap"] + rule["shove"])
-                     + " | " + " | ".join(f"{m:+.2f} ± {ci:.2f}{' (resolved)' if abs(m) > ci else ''}" for m, ci in moved)
-                     + f" | {'yes' if flip else 'no'} |")
-    return ("\n".join(lines) + "\n\nEach cell: mean ± route-level 95 % interval over the 220 routes of one seed (no seed-to-seed "
-            "spread in it). CRoute: fewer is better, so a positive difference means A has fewer.")
+        for part in [[s] for s in seeds] + ([seeds] if len(seeds) > 1 else []):
+            rule = {r: paired_cells({"A": {s: runs[a][s] for s in part}, "B": {s: runs[b][s] for s in part}}, "A", "B")
+                    for r, runs in (("overlap", base), ("shove", here))}
+            moved = [change(here, base, a, b, m, part) for m in ("DS", "SR", "CRoute")]
+            gap = {r: np.mean([runs[a][s]["metrics"]["DS"] - runs[b][s]["metrics"]["DS"] for s in part]) for r, runs in (("overlap", base), ("shove", here))}
+            label = str(part[0]) if len(part) == 1 else "pooled " + ", ".join(map(str, part))
+            lines.append(f"| `{a}` − `{b}` | {label} | " + " | ".join(rule["overlap"] + rule["shove"])
+                         + " | " + " | ".join(f"{m:+.2f} ± {ci:.2f}{' (resolved)' if abs(m) > ci else ''}" for m, ci in moved)
+                         + f" | {'yes' if gap['overlap'] * gap['shove'] < 0 else 'no'} |")
+    return ("\n".join(lines) + "\n\nEach cell: mean ± 95 % interval over the 220 routes of a seed; pooled over seeds, the larger of "
+            "that and the t-interval over the seeds' means (drif.report.paired). CRoute: fewer is better, so a positive "
+            "difference means A has fewer.")
 
 
 def main():
