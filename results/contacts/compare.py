@@ -4,8 +4,8 @@ against the benchmark's ``overlap``.
 
     python results/contacts/compare.py     # prints the blocks and writes them into README.md
 
-Runs: ``runs/<agent>/seed_0`` here (``bench.contacts=shove``) and
-``../cpu_type/epyc_f25m1/runs/<agent>/seed_0`` (the same agents, the same suite, the same
+Runs: ``runs/<agent>/seed_<s>`` here (``bench.contacts=shove``) and
+``../cpu_type/epyc_f25m1/runs/<agent>/seed_<s>`` (the same agents, the same suite, the same
 machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per
@@ -20,7 +20,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
 
-from drif.report import driven, load_runs, paired_cells, paired_stats, per_route, write_blocks  # noqa: E402
+from drif.report import driven, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
@@ -88,20 +88,14 @@ def scenario_rows_table(here: dict, base: dict) -> str:
     return "\n".join(lines) + "\n\nEach cell: DS shove − overlap over the scenario's routes (in brackets, the routes that gained their first collision)."
 
 
-def change(here: dict, base: dict, a: str, b: str, metric: str, seeds: list) -> tuple:
-    """What the rule changes in the comparison a − b, per route: (a's shove − overlap) − (b's
-    shove − overlap), sign-flipped for fewer-is-better as drif.report.paired does, pooled over
-    ``seeds``; mean and 95 % interval (drif.report.paired_stats: route-level, or over the seeds'
-    means where that is wider)."""
-    sign = -1 if metric == "CRoute" else 1
-    diffs, per_seed = [], []
-    for seed in seeds:
-        v = {(n, rule): per_route(runs[n][seed]["records"], metric) for n in (a, b) for rule, runs in (("shove", here), ("overlap", base))}
-        ids = sorted(set.intersection(*(set(x) for x in v.values())))
-        d = [sign * ((v[a, "shove"][i] - v[a, "overlap"][i]) - (v[b, "shove"][i] - v[b, "overlap"][i])) for i in ids]
-        diffs += d
-        per_seed.append(float(np.mean(d)))
-    mean, ci, _, _ = paired_stats(diffs, per_seed)
+def change(by_rule: dict, metric: str) -> tuple:
+    """What the rule changes in the comparison A − B: per route, (A − B under shove) − (A − B
+    under overlap), i.e. (A's shove − overlap) − (B's), from drif.report.route_differences
+    (paired per route, pooled over the seeds, sign-flipped for fewer-is-better); mean and 95 %
+    interval by drif.report.paired_stats. ``by_rule``: rule -> {"A": {seed: run}, "B": {...}}."""
+    (d_s, p_s), (d_o, p_o) = (route_differences(by_rule[r], "A", "B", metric) for r in ("shove", "overlap"))
+    assert len(d_s) == len(d_o), "the two rules' runs drove other routes"
+    mean, ci, _, _ = paired_stats([x - y for x, y in zip(d_s, d_o)], [x - y for x, y in zip(p_s, p_o)])
     return mean, ci
 
 
@@ -115,10 +109,11 @@ def rows_table(here: dict, base: dict) -> str:
             lines.append(f"| `{a}` − `{b}` | -- | " + " | ".join(["--"] * 9) + " | -- |")
             continue
         for part in [[s] for s in seeds] + ([seeds] if len(seeds) > 1 else []):
-            rule = {r: paired_cells({"A": {s: runs[a][s] for s in part}, "B": {s: runs[b][s] for s in part}}, "A", "B")
-                    for r, runs in (("overlap", base), ("shove", here))}
-            moved = [change(here, base, a, b, m, part) for m in ("DS", "SR", "CRoute")]
-            gap = {r: np.mean([runs[a][s]["metrics"]["DS"] - runs[b][s]["metrics"]["DS"] for s in part]) for r, runs in (("overlap", base), ("shove", here))}
+            by_rule = {r: {"A": {s: runs[a][s] for s in part}, "B": {s: runs[b][s] for s in part}}
+                       for r, runs in (("overlap", base), ("shove", here))}
+            rule = {r: paired_cells(by_rule[r], "A", "B") for r in by_rule}
+            moved = [change(by_rule, m) for m in ("DS", "SR", "CRoute")]
+            gap = {r: np.mean([x["A"][s]["metrics"]["DS"] - x["B"][s]["metrics"]["DS"] for s in part]) for r, x in by_rule.items()}
             label = str(part[0]) if len(part) == 1 else "pooled " + ", ".join(map(str, part))
             lines.append(f"| `{a}` − `{b}` | {label} | " + " | ".join(rule["overlap"] + rule["shove"])
                          + " | " + " | ".join(f"{m:+.2f} ± {ci:.2f}{' (resolved)' if abs(m) > ci else ''}" for m, ci in moved)
