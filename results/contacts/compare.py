@@ -9,7 +9,8 @@ Runs: ``runs/<agent>/seed_<s>`` here (``bench.contacts=shove``) and
 machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per
-scenario type (``scenario_rows``).
+scenario type (``scenario_rows``); the same two for the pairs within each of the paper's four
+ablation tables and the six ablation rows (``ablation_rows``, ``ablation_scenario_rows``).
 """
 import os
 import sys
@@ -27,6 +28,10 @@ METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 #: every pair of Table I's four learned rows, the better by the paper's DS first (the first three: Table I's claims)
 COMPARISONS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"),
                ("tfpp", "drif_single"), ("tfpp", "tfpp_single"), ("drif_single", "tfpp_single"))
+#: every pair within each of the paper's four ablation tables, the better by the paper's DS first
+ABLATION_COMPARISONS = (("drif", "wo_static"), ("drif", "wo_risk"), ("wo_static", "wo_risk"),
+                        ("drif", "r1_r2"), ("drif", "r3"), ("r1_r2", "r3"),
+                        ("drif", "absolute"), ("stage2_aux", "drif"))
 
 
 def collided(r: dict) -> bool:
@@ -71,11 +76,14 @@ def scenarios_table(x: dict, e: dict) -> str:
 
 
 LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single")
+ABLATIONS = ("wo_static", "wo_risk", "r3", "r1_r2", "absolute", "stage2_aux")
 
 
-def scenario_rows_table(here: dict, base: dict) -> str:
+def scenario_rows_table(here: dict, base: dict, names: tuple = LEARNED) -> str:
     """Per scenario type and learned row at seed 0: DS shove − overlap, and the routes that gained a collision."""
-    rows = [n for n in LEARNED if n in here and n in base]
+    rows = [n for n in names if 0 in here.get(n, {}) and 0 in base.get(n, {})]
+    if not rows:
+        return "(no runs yet)"
     p = {n: pairs(here[n][0], base[n][0]) for n in rows}
     lines = ["| scenario | routes | " + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
     for s in sorted({a["scenario_name"] for a, _ in p[rows[0]]}) + ["all"]:
@@ -99,11 +107,11 @@ def change(by_rule: dict, metric: str) -> tuple:
     return mean, ci
 
 
-def rows_table(here: dict, base: dict) -> str:
+def rows_table(here: dict, base: dict, comparisons: tuple = COMPARISONS) -> str:
     lines = ["| comparison | seed | A − B overlap: DS | SR | CRoute | A − B shove: DS | SR | CRoute "
              "| change (shove − overlap): DS | SR | CRoute | reordered on DS |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for a, b in COMPARISONS:
+    for a, b in comparisons:
         seeds = sorted(set.intersection(*(set(runs.get(n, {})) for n in (a, b) for runs in (here, base))))
         if not seeds:
             lines.append(f"| `{a}` − `{b}` | -- | " + " | ".join(["--"] * 9) + " | -- |")
@@ -128,7 +136,9 @@ def main():
     write_blocks(os.path.join(HERE, "README.md"), (("agents", agents_table(here, base)),
                                                    ("scenarios", scenarios_table(here["drif"][0], base["drif"][0])),
                                                    ("rows", rows_table(here, base)),
-                                                   ("scenario_rows", scenario_rows_table(here, base))))
+                                                   ("scenario_rows", scenario_rows_table(here, base)),
+                                                   ("ablation_rows", rows_table(here, base, ABLATION_COMPARISONS)),
+                                                   ("ablation_scenario_rows", scenario_rows_table(here, base, ABLATIONS))))
 
 
 if __name__ == "__main__":
