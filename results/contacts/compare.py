@@ -14,12 +14,14 @@ ablation tables and the six ablation rows (``ablation_rows``, ``ablation_scenari
 """
 import os
 import sys
+from itertools import combinations
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
 
 from drif.report import driven, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
 
@@ -28,10 +30,12 @@ METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 #: every pair of Table I's four learned rows, the better by the paper's DS first (the first three: Table I's claims)
 COMPARISONS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"),
                ("tfpp", "drif_single"), ("tfpp", "tfpp_single"), ("drif_single", "tfpp_single"))
-#: every pair within each of the paper's four ablation tables, the better by the paper's DS first
-ABLATION_COMPARISONS = (("drif", "wo_static"), ("drif", "wo_risk"), ("wo_static", "wo_risk"),
-                        ("drif", "r1_r2"), ("drif", "r3"), ("r1_r2", "r3"),
-                        ("drif", "absolute"), ("stage2_aux", "drif"))
+#: the paper's four ablation tables, as the report reads them
+_TABLES = OmegaConf.to_container(OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "ablations.yaml")))
+_DS = _TABLES["columns"].index("DS")
+#: every pair within each of those tables, the better by the paper's DS first
+ABLATION_COMPARISONS = tuple(pair for t in _TABLES["tables"].values()
+                             for pair in combinations(sorted(t["rows"], key=lambda n: -t["rows"][n]["paper"][_DS]), 2))
 
 
 def collided(r: dict) -> bool:
@@ -58,41 +62,46 @@ def agents_table(here: dict, base: dict) -> str:
             p = pairs(x, e)
             runs = {"shove": {seed: x}, "overlap": {seed: e}}
             lines.append(f"| `{name}` | {seed} | {sha[0][:8] if sha[0] else '—'} | {sum(driven(a) != driven(b) for a, b in p)}/{len(p)} | "
-                         f"{sum(collided(a) and not collided(b) for a, b in p)} | "
+                         f"{gained(p)} | "
                          + " | ".join(f"{e['metrics'][m]:.2f} / {x['metrics'][m]:.2f}" for m in METRICS) + " | "
                          + " | ".join(paired_cells(runs, "shove", "overlap")) + " |")
     return "\n".join(lines) + "\n\nCRoute and Coll_per_km: fewer is better, so a positive difference means fewer."
 
 
+def gained(p: list) -> int:
+    """Routes of ``pairs()`` that have a collision under shove and none under overlap."""
+    return sum(collided(a) and not collided(b) for a, b in p)
+
+
+def ds_change(p: list) -> float:
+    """Mean DS shove − overlap over the routes of ``pairs()``."""
+    return float(np.mean([a["scores"]["score_composed"] - b["scores"]["score_composed"] for a, b in p]))
+
+
+def by_scenario(p: list) -> list:
+    """(scenario type, its routes of ``pairs()``) per type in name order, then ("all", p)."""
+    return [(s, [(a, b) for a, b in p if a["scenario_name"] == s]) for s in sorted({a["scenario_name"] for a, _ in p})] + [("all", p)]
+
+
 def scenarios_table(x: dict, e: dict) -> str:
-    p = pairs(x, e)
     lines = ["| scenario | routes | records changed | gained a collision | DS shove − overlap |", "|---|---|---|---|---|"]
-    for s in sorted({a["scenario_name"] for a, _ in p}) + ["all"]:
-        sel = [(a, b) for a, b in p if s in ("all", a["scenario_name"])]
-        d = [a["scores"]["score_composed"] - b["scores"]["score_composed"] for a, b in sel]
-        lines.append(f"| {s} | {len(sel)} | {sum(driven(a) != driven(b) for a, b in sel)} | "
-                     f"{sum(collided(a) and not collided(b) for a, b in sel)} | {np.mean(d):+.2f} |")
+    for s, sel in by_scenario(pairs(x, e)):
+        lines.append(f"| {s} | {len(sel)} | {sum(driven(a) != driven(b) for a, b in sel)} | {gained(sel)} | {ds_change(sel):+.2f} |")
     return "\n".join(lines)
 
 
-LEARNED = ("drif", "tfpp", "drif_single", "tfpp_single")
-ABLATIONS = ("wo_static", "wo_risk", "r3", "r1_r2", "absolute", "stage2_aux")
+LEARNED = tuple(dict.fromkeys(n for pair in COMPARISONS for n in pair))
+ABLATIONS = tuple(dict.fromkeys(n for t in _TABLES["tables"].values() for n in t["rows"] if n != "drif"))
 
 
 def scenario_rows_table(here: dict, base: dict, names: tuple = LEARNED) -> str:
     """Per scenario type and learned row at seed 0: DS shove − overlap, and the routes that gained a collision."""
     rows = [n for n in names if 0 in here.get(n, {}) and 0 in base.get(n, {})]
-    if not rows:
-        return "(no runs yet)"
-    p = {n: pairs(here[n][0], base[n][0]) for n in rows}
+    split = [by_scenario(pairs(here[n][0], base[n][0])) for n in rows]
     lines = ["| scenario | routes | " + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
-    for s in sorted({a["scenario_name"] for a, _ in p[rows[0]]}) + ["all"]:
-        cells = []
-        for n in rows:
-            sel = [(a, b) for a, b in p[n] if s in ("all", a["scenario_name"])]
-            d = [a["scores"]["score_composed"] - b["scores"]["score_composed"] for a, b in sel]
-            cells.append(f"{np.mean(d):+.2f} ({sum(collided(a) and not collided(b) for a, b in sel)})")
-        lines.append(f"| {s} | {len(sel)} | " + " | ".join(cells) + " |")
+    for cells in zip(*split):
+        assert len({s for s, _ in cells}) == 1, "the rows drove other scenario types"
+        lines.append(f"| {cells[0][0]} | {len(cells[0][1])} | " + " | ".join(f"{ds_change(sel):+.2f} ({gained(sel)})" for _, sel in cells) + " |")
     return "\n".join(lines) + "\n\nEach cell: DS shove − overlap over the scenario's routes (in brackets, the routes that gained their first collision)."
 
 
