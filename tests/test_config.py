@@ -129,7 +129,7 @@ def test_the_remade_cpu_type_runs_are_the_committed_command():
     types, results/cpu_type/epyc_f25m1/ runs of results/runs/: the same command, so the same
     config, paths aside."""
     from drif.run import config_diff
-    assert len(REMADE) == 18       # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; on one of family 25, model 1: all ten learned rows, sanity_cruise, expert seed 0, drif and tfpp seed 1
+    assert len(REMADE) == 24       # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; on one of family 25, model 1: all ten learned rows, sanity_cruise, expert seed 0, Table I's four learned rows seeds 1 and 2
     for saved, folder in REMADE:
         name, seed, made = _made(saved)
         assert os.path.exists(os.path.join(ROOT, "results", folder, "runs", name, f"seed_{seed}", "config.yaml")), saved
@@ -142,15 +142,16 @@ CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
 @pytest.mark.skipif(not CONTACT_RUNS, reason="no contacts runs in this checkout")
 def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
     """results/contacts/ re-evaluates results/cpu_type/epyc_f25m1/'s agents, the same weights (by
-    sha256: drif seed 0, the seed-1 runs and the ablation rows through that run's checkpoint, Table
-    I's other seed-0 learned rows retrained to its bytes), with
+    sha256: drif seed 0, the seed-1 and seed-2 runs and the ablation rows through that run's
+    checkpoint, Table I's other seed-0 learned rows retrained to its bytes), with
     ``bench.contacts=shove`` and nothing else changed."""
     from drif.run import config_diff
     ablations = [(n, "0") for n in ("absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static")]
-    assert sorted(_made(s)[:2] for s in CONTACT_RUNS) == sorted([("drif", "0"), ("drif", "1"), ("drif_single", "0"), ("expert", "0"),
-                                                               ("sanity_cruise", "0"), ("tfpp", "0"), ("tfpp", "1"), ("tfpp_single", "0")]
-                                                              + ablations)
-    through_checkpoint = {("drif", "0"), ("drif", "1"), ("tfpp", "1"), *ablations}
+    later_seeds = [(n, s) for n in ("drif", "drif_single", "tfpp", "tfpp_single") for s in ("1", "2")]
+    assert sorted(_made(s)[:2] for s in CONTACT_RUNS) == sorted([("drif", "0"), ("drif_single", "0"), ("expert", "0"),
+                                                               ("sanity_cruise", "0"), ("tfpp", "0"), ("tfpp_single", "0")]
+                                                              + ablations + later_seeds)
+    through_checkpoint = {("drif", "0"), *later_seeds, *ablations}
     for saved in CONTACT_RUNS:
         name, seed, made = _made(saved)
         diff = config_diff(made, _compose(f"+ablation={name}", f"seed={seed}"))
