@@ -529,6 +529,46 @@ def test_importing_drif_caps_onednn_at_avx2_unless_the_environment_has_a_value()
     _pins_after_import("ONEDNN_MAX_CPU_ISA", ((None, "'AVX2'"), ("ALL", "'ALL'"), ("AVX512_CORE", "'AVX512_CORE'")))
 
 
+def _avx512() -> bool:
+    return "avx512f" in __import__("drif")._cpu_flags()
+
+
+@pytest.mark.skipif(not __import__("drif").BLAS_PINS, reason="this CPU cannot run OpenBLAS's Haswell kernels")
+def test_importing_drif_pins_openblas_to_haswell_kernels_so_a_2_vector_dot_rounds_as_on_avx2_machines():
+    """0.1 * 0.7 + 0.2 * 1.7 rounds to 0.41000000000000003 with both products rounded (Haswell's
+    ddot) and to 0.41 with the second fused (SkylakeX's, which OpenBLAS picks on AVX-512 Zen 4s
+    and Xeons): highway-env takes such dot products at every step (results/openblas/)."""
+    from fractions import Fraction as F
+    plain, fused = 0.1 * 0.7 + 0.2 * 1.7, float(F(0.2) * F(1.7) + F(0.1 * 0.7))
+    assert (plain, fused) == (0.41000000000000003, 0.41)               # the pair tells the kernels apart
+    env, show = _pins_after_import("OPENBLAS_CORETYPE", ((None, "'Haswell'"), ("SkylakeX", "'SkylakeX'")))
+    dot = ("import drif, numpy as np; from drif.run import openblas_core, check_kernel_pins; check_kernel_pins(); "
+           "print(openblas_core(), repr(float(np.dot(np.array([0.1, 0.2]), np.array([0.7, 1.7])))))")
+    out = subprocess.run([sys.executable, "-c", dot], env=env, capture_output=True, text=True)
+    assert out.stdout.split() == ["Haswell", repr(plain)], out.stderr[-500:]
+    if _avx512():                                                       # the kernels the pin keeps out
+        out = subprocess.run([sys.executable, "-c", dot], env=dict(env, OPENBLAS_CORETYPE="SkylakeX"),
+                             capture_output=True, text=True)
+        assert out.stdout.split() == ["SkylakeX", repr(fused)], out.stderr[-500:]
+    from drif.run import cpu_level
+    lvl = cpu_level()
+    assert lvl["openblas"] == "Haswell" and lvl["env"]["OPENBLAS_CORETYPE"] == "Haswell"
+
+
+def test_a_run_refuses_openblas_kernels_other_than_the_pins_unless_the_environment_chose_them(monkeypatch):
+    import drif
+    from drif.run import check_kernel_pins
+    monkeypatch.setattr(drif, "BLAS_PINS", {"OPENBLAS_CORETYPE": "Haswell"})
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
+    check_kernel_pins(blas="Haswell")
+    check_kernel_pins(blas=None if drif._cpu_flags() >= {"avx2", "fma"} else "Haswell")   # this process: pinned in time
+    with pytest.raises(ConfigError, match="OpenBLAS runs its SkylakeX kernels, not Haswell's.*import drif before numpy"
+                                          ".*OPENBLAS_CORETYPE=Haswell"):
+        check_kernel_pins(blas="SkylakeX")                              # numpy loaded first: OpenBLAS chose
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")                 # chosen on purpose (remaking the sweep)
+    check_kernel_pins(blas="SkylakeX")
+
+
 @pytest.mark.skipif(not __import__("drif").MALLOC, reason="drif set no malloc parameter here (not glibc on "
                     "Linux, or the environment sets them)")
 def test_importing_drif_keeps_freed_arrays_in_the_heap_unless_the_environment_sets_malloc():

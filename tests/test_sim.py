@@ -291,6 +291,33 @@ def test_the_expert_drives_the_committed_records(tmp_path):
         assert now[route["index"]] == committed[route["index"]], scenario
 
 
+def test_the_rule_agent_drives_as_on_avx2_machines_where_openblas_kernels_parted_them(tmp_path):
+    """Routes 175 and 196 of the default suite: `sanity_cruise` drove them otherwise where numpy's
+    OpenBLAS ran its SkylakeX kernels (results/runs/, made on an AVX-512 AMD EPYC of family 25) than
+    where it ran its Haswell ones (results/sweep_from_nothing/, an AVX2 EPYC): their ``ddot`` rounds
+    a dot product of 2-vectors otherwise. Importing drif pins Haswell's (drif.BLAS_PINS,
+    results/openblas/), so every machine that can run them drives the second, wall time aside."""
+    import json
+    import os
+    from drif.scoring import write_outputs
+
+    def records(folder):
+        with open(os.path.join(folder, "route_records.json")) as f:
+            recs = json.load(f)["_checkpoint"]["records"]
+        for r in recs:
+            r["meta"].pop("duration_system")
+        return {r["index"]: r for r in recs}
+    results = os.path.join(os.path.dirname(__file__), "..", "results")
+    haswell = records(os.path.join(results, "sweep_from_nothing", "runs", "sanity_cruise", "seed_0"))
+    skylakex = records(os.path.join(results, "runs", "sanity_cruise", "seed_0"))
+    suite = {r["index"]: r for r in make_suite(2024, 220)}
+    write_outputs(tmp_path, [run_route(suite[i], SanityCruise) for i in (175, 196)])
+    now = records(tmp_path)
+    for i in (175, 196):
+        assert haswell[i] != skylakex[i]                    # the two kernels drive these routes apart
+        assert now[i] == haswell[i], i
+
+
 def test_same_seed_same_records_whatever_the_worker_count():
     routes = [route_of(s) for s in ("CutIn", "SignalizedJunction", "LaneDrop")]
     one = evaluate(routes, Expert, workers=1, progress=False)

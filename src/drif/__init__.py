@@ -46,6 +46,20 @@ the environment (``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``, or the 
 ``glibc.malloc`` entry of ``GLIBC_TUNABLES``) is left as it is. Off Linux, or where ``mallopt``
 refuses, nothing is done; an allocator put in with ``LD_PRELOAD`` may accept the call and ignore
 it, so the record then says more than happened.
+
+Importing drif also sets numpy's OpenBLAS to its Haswell kernels (``OPENBLAS_CORETYPE=Haswell``)
+where the CPU has AVX2 and FMA, unless the environment has a value. OpenBLAS picks its kernels by
+CPU when numpy loads it: Haswell's on the AVX2 EPYCs and (asked of the library) on the AVX-512
+EPYC of family 26; by its table, its AVX-512 ones on AVX-512 EPYCs of family 25 (Zen 4, the
+machine of the default sweep) and on AVX-512 Xeons. Their ``ddot`` rounds a dot product of
+2-vectors otherwise (Haswell's rounds both products, SkylakeX's fuses the second multiply-add:
+about a quarter of random pairs differ in the last bit), and highway-env takes ``np.dot`` and
+``np.linalg.norm`` of 2-vectors at every step. So the closed loop drove 1-10 of 220 routes
+otherwise on the sweep's machine than on the AVX2 ones, the rule-based agents' too; on the
+family-26 EPYC, ``OPENBLAS_CORETYPE=SkylakeX`` drives the sweep's records and OpenBLAS's own
+choice the AVX2 EPYC's (results/openblas/). Like numpy's pin it must be set before numpy is first
+imported; ``drif.run.check_kernel_pins`` refuses a run whose OpenBLAS runs other kernels than
+the pin names while the pin is in the environment.
 """
 import ctypes
 import os
@@ -59,9 +73,10 @@ NUMPY_OFF = ("X86_V4", "AVX512_ICL", "AVX512_SPR")
 KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_OFF)}
 #: torch's side: MKL's reproducible branch and oneDNN's ISA cap, each set unless the environment has a value
 TORCH_PINS = {"MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2"}
-#: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, and the
-#: torch-side ones bench/pin_probe.py tries
-NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA")
+#: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, the
+#: torch-side ones bench/pin_probe.py tries, and numpy's OpenBLAS core type
+NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA",
+                "OPENBLAS_CORETYPE")
 if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", KERNEL_PINS["NPY_DISABLE_CPU_FEATURES"])
 #: True when torch was loaded before drif set MKL_CBWR, so MKL may not have seen the pin
@@ -70,6 +85,26 @@ MKL_PIN_LATE = globals().get("MKL_PIN_LATE", False) or ("torch" in sys.modules
 for _name, _value in TORCH_PINS.items():
     os.environ.setdefault(_name, _value)
 del _name, _value
+
+
+def _cpu_flags() -> set:
+    """The first processor's feature flags from /proc/cpuinfo (empty off Linux)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for ln in f:
+                if ln.startswith("flags"):
+                    return set(ln.partition(":")[2].split())
+    except OSError:
+        pass
+    return set()
+
+
+#: numpy's OpenBLAS kernels: Haswell's wherever they can run (AVX2 and FMA), so that AVX-512
+#: machines compute numpy's dot products as AVX2 ones do; nothing where they cannot
+#: (``drif.run.openblas_core`` says which ones a process got; a late pin is refused there)
+BLAS_PINS = {"OPENBLAS_CORETYPE": "Haswell"} if {"avx2", "fma"} <= _cpu_flags() else {}
+if BLAS_PINS:
+    os.environ.setdefault("OPENBLAS_CORETYPE", BLAS_PINS["OPENBLAS_CORETYPE"])
 
 #: glibc mallopt parameter -> (its number, the value drif sets, the environment variable and the
 #: GLIBC_TUNABLES name that override it). 32 MiB is the largest mmap threshold glibc accepts on

@@ -7,6 +7,7 @@ skipped unless ``force=true``, so re-issuing a crashed sweep resumes it.
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import json
 import os
@@ -254,6 +255,29 @@ def numpy_simd() -> list[str] | None:
     return list(__cpu_baseline__) + [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
 
 
+def openblas_core() -> str | None:
+    """The kernels numpy's OpenBLAS runs in this process ("Haswell", "SkylakeX", ...), asked of the
+    loaded library; None where numpy has no OpenBLAS that answers (or off Linux)."""
+    import numpy  # noqa: F401  (loads its OpenBLAS)
+    try:
+        with open("/proc/self/maps") as f:
+            libs = sorted({ln.split()[-1] for ln in f if "openblas" in ln.lower() and ".so" in ln})
+    except OSError:
+        return None
+    for lib in libs:
+        try:
+            handle = ctypes.CDLL(lib)
+        except OSError:
+            continue
+        for name in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename", "openblas_get_corename64_",
+                     "openblas_get_corename"):
+            fn = getattr(handle, name, None)
+            if fn is not None:
+                fn.restype = ctypes.c_char_p
+                return fn().decode().strip()
+    return None
+
+
 def cpu_level() -> dict:
     """The CPU, numpy's SIMD targets and torch's CPU capability this process runs with, and the
     numerics and allocator variables in its environment (``drif.NUMERICS_ENV``,
@@ -280,16 +304,19 @@ def cpu_level() -> dict:
     return {"machine": platform.machine(), "model": model or platform.processor() or None, "cpuid": ident,
             "numpy_simd": numpy_simd(),
             "torch_cpu": torch.backends.cpu.get_cpu_capability(),
+            "openblas": openblas_core(),
             "env": {k: os.environ.get(k) for k in NUMERICS_ENV + ALLOCATOR_ENV},
             "malloc": dict(MALLOC)}
 
 
-def check_kernel_pins(simd: list[str] | None = None, mkl_late: bool | None = None) -> None:
+def check_kernel_pins(simd: list[str] | None = None, mkl_late: bool | None = None, blas: str | None = None) -> None:
     """Refuse to run when numpy uses AVX-512 kernels although drif's pin is in the environment:
     numpy was imported before drif, so the pin came too late. A pin the environment overrides
     (to remake runs an AVX-512 machine made before the pin: ``NPY_DISABLE_CPU_FEATURES=''``) is
     deliberate; ``cpu_level`` records it in the run's provenance. Likewise for torch's pin: a
-    process that loaded torch before drif set ``MKL_CBWR`` (``drif.MKL_PIN_LATE``) is refused."""
+    process that loaded torch before drif set ``MKL_CBWR`` (``drif.MKL_PIN_LATE``) is refused, and
+    so is one whose OpenBLAS runs other kernels (``blas``, default ``openblas_core()``) than
+    ``drif.BLAS_PINS`` names while the pin is in the environment (numpy was imported first)."""
     from drif import KERNEL_PINS, NUMPY_OFF
     bad = [f for f in ((numpy_simd() if simd is None else simd) or []) if f in NUMPY_OFF]
     pinned = all(os.environ.get(k) == v for k, v in KERNEL_PINS.items()) and "NPY_ENABLE_CPU_FEATURES" not in os.environ
@@ -298,6 +325,13 @@ def check_kernel_pins(simd: list[str] | None = None, mkl_late: bool | None = Non
                           "from other machines' in the last bit; import drif before numpy, or start with "
                           + " ".join(f"{k}='{v}'" for k, v in KERNEL_PINS.items()) + " (and NPY_ENABLE_CPU_FEATURES unset)")
     import drif
+    want = drif.BLAS_PINS.get("OPENBLAS_CORETYPE")
+    if want and os.environ.get("OPENBLAS_CORETYPE") == want:
+        got = openblas_core() if blas is None else blas
+        if got is not None and got.lower() != want.lower():
+            raise ConfigError(f"numpy's OpenBLAS runs its {got} kernels, not {want}'s (numpy was imported before drif), "
+                              "so the closed loop would drive some routes otherwise than other machines; import drif "
+                              f"before numpy, or start with OPENBLAS_CORETYPE={want} (another value is taken as deliberate)")
     if mkl_late if mkl_late is not None else drif.MKL_PIN_LATE:
         raise ConfigError("torch was imported before drif, so MKL may not have seen drif's MKL_CBWR=AVX2 and training "
                           "would differ from the committed runs'; import drif before torch, or start with MKL_CBWR=AVX2 "
