@@ -49,17 +49,18 @@ it, so the record then says more than happened.
 
 Importing drif also sets numpy's OpenBLAS to its Haswell kernels (``OPENBLAS_CORETYPE=Haswell``)
 where the CPU has AVX2 and FMA, unless the environment has a value. OpenBLAS picks its kernels by
-CPU when numpy loads it: Haswell's on the AVX2 EPYCs and (asked of the library) on the AVX-512
-EPYC of family 26; by its table, its AVX-512 ones on AVX-512 EPYCs of family 25 (Zen 4, the
-machine of the default sweep) and on AVX-512 Xeons. Their ``ddot`` rounds a dot product of
-2-vectors otherwise (Haswell's rounds both products, SkylakeX's fuses the second multiply-add:
-about a quarter of random pairs differ in the last bit), and highway-env takes ``np.dot`` and
-``np.linalg.norm`` of 2-vectors at every step. So the closed loop drove 1-10 of 220 routes
-otherwise on the sweep's machine than on the AVX2 ones, the rule-based agents' too; on the
-family-26 EPYC, ``OPENBLAS_CORETYPE=SkylakeX`` drives the sweep's records and OpenBLAS's own
-choice the AVX2 EPYC's (results/openblas/). Like numpy's pin it must be set before numpy is first
-imported; ``drif.run.check_kernel_pins`` refuses a run whose OpenBLAS runs other kernels than
-the pin names while the pin is in the environment.
+CPU when numpy loads it: by its table Haswell's (or older ones) on the AVX2 EPYCs and its AVX-512
+ones (SkylakeX's) on AVX-512 machines (asked of the library on the AVX-512 EPYC of family 26:
+SkylakeX). Their ``ddot`` rounds a dot product of 2-vectors otherwise (Haswell's rounds both
+products, SkylakeX's fuses the second multiply-add: about a quarter of random pairs differ in the
+last bit), and highway-env takes ``np.dot`` and ``np.linalg.norm`` of 2-vectors at every step.
+So the closed loop drove 1-10 of 220 routes otherwise on the default sweep's machine (an AVX-512
+EPYC of family 25) than on the AVX2 ones, the rule-based agents' too; on the family-26 EPYC,
+``OPENBLAS_CORETYPE=SkylakeX`` drives the sweep's records and ``Haswell`` the AVX2 EPYC's
+(results/openblas/; ``bench/blas_probe.py`` shows the kernels' arithmetic). An empty value is not
+OpenBLAS's own choice: it then picks by CPU features alone. Like numpy's pin it must be set
+before numpy is first imported; ``drif.run.check_kernel_pins`` refuses a run whose OpenBLAS runs
+other kernels than the pin names while the pin is in the environment.
 """
 import ctypes
 import os
@@ -74,9 +75,9 @@ KERNEL_PINS = {"NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_OFF)}
 #: torch's side: MKL's reproducible branch and oneDNN's ISA cap, each set unless the environment has a value
 TORCH_PINS = {"MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2"}
 #: the variables a run records (``provenance.cpu.env``): the pin, numpy's opposite, the
-#: torch-side ones bench/pin_probe.py tries, and numpy's OpenBLAS core type
+#: torch-side ones bench/pin_probe.py tries, and numpy's OpenBLAS core type and cache size
 NUMERICS_ENV = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA",
-                "OPENBLAS_CORETYPE")
+                "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
 if "NPY_ENABLE_CPU_FEATURES" not in os.environ:       # numpy refuses both at once
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", KERNEL_PINS["NPY_DISABLE_CPU_FEATURES"])
 #: True when torch was loaded before drif set MKL_CBWR, so MKL may not have seen the pin
