@@ -1,6 +1,7 @@
 """The benchmark: layouts, suites, scenario events, background traffic, determinism."""
 import copy
 import hashlib
+import os
 
 import numpy as np
 import pytest
@@ -264,6 +265,16 @@ def _strip(log):
     return log
 
 
+def records(folder) -> dict:
+    """A run folder's route records by suite index, less their wall time (``duration_system``)."""
+    import json
+    with open(os.path.join(folder, "route_records.json")) as f:
+        recs = json.load(f)["_checkpoint"]["records"]
+    for r in recs:
+        r["meta"].pop("duration_system")
+    return {r["index"]: r for r in recs}
+
+
 def test_the_expert_drives_the_committed_records(tmp_path):
     """The simulator and the expert, as they are now, give the committed expert row's route
     records (results/runs/expert/seed_0, made on an AVX-512 AMD EPYC at b9583c6, route for route the
@@ -271,16 +282,8 @@ def test_the_expert_drives_the_committed_records(tmp_path):
     show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
     changes a single bit of a drive fails here. Routes whose traffic yields at conflict zones,
     queues at a junction box and follows leaders."""
-    import json
-    import os
     from drif.scoring import write_outputs
 
-    def records(folder):
-        with open(os.path.join(folder, "route_records.json")) as f:
-            recs = json.load(f)["_checkpoint"]["records"]
-        for r in recs:
-            r["meta"].pop("duration_system")
-        return {r["index"]: r for r in recs}
     committed = records(os.path.join(os.path.dirname(__file__), "..", "results", "runs", "expert", "seed_0"))
     scenarios = ("RoundaboutYield", "SignalizedJunction", "MinorRoadEntry", "CutIn")
     routes = [route_of(s) for s in scenarios]
@@ -297,16 +300,8 @@ def test_the_rule_agent_drives_as_on_avx2_machines_where_openblas_kernels_parted
     where it ran its Haswell ones (results/sweep_from_nothing/, an AVX2 EPYC): their ``ddot`` rounds
     a dot product of 2-vectors otherwise. Importing drif pins Haswell's (drif.BLAS_PINS,
     results/openblas/), so every machine that can run them drives the second, wall time aside."""
-    import json
-    import os
     from drif.scoring import write_outputs
 
-    def records(folder):
-        with open(os.path.join(folder, "route_records.json")) as f:
-            recs = json.load(f)["_checkpoint"]["records"]
-        for r in recs:
-            r["meta"].pop("duration_system")
-        return {r["index"]: r for r in recs}
     results = os.path.join(os.path.dirname(__file__), "..", "results")
     haswell = records(os.path.join(results, "sweep_from_nothing", "runs", "sanity_cruise", "seed_0"))
     skylakex = records(os.path.join(results, "runs", "sanity_cruise", "seed_0"))

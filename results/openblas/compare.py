@@ -2,9 +2,10 @@
 
     python results/openblas/compare.py      # prints the table and writes it into README.md
 
-Each run here (``<setting>/runs/<name>/seed_<s>``: ``chosen``, OpenBLAS's own choice of kernels on
-this machine, or ``skylakex``, ``OPENBLAS_CORETYPE=SkylakeX``; ``pinned/`` and ``pinned_skylakex/``
-the same under drif's pin) against every earlier run of its variant and seed that drove the same
+Each run here (``<setting>/runs/<name>/seed_<s>``: before drif's pin, ``haswell/`` with this
+session's shell's ``OPENBLAS_CORETYPE=Haswell`` and ``skylakex/`` with ``OPENBLAS_CORETYPE=SkylakeX``;
+under the pin, ``pinned/`` with the variable unset, so that drif sets it, and ``pinned_skylakex/``
+with ``SkylakeX``, which lifts it) against every earlier run of its variant and seed that drove the same
 weights (the same stage-2 sha256, or none: a rule row), by route records equal less wall time, and
 which routes (by index in the suite) drove otherwise.
 """
@@ -18,11 +19,13 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from drif.report import driven, load_runs, write_blocks  # noqa: E402
 
-SETTINGS = ("chosen", "skylakex", "pinned", "pinned_skylakex")
-#: earlier runs, by the machine that made them: (folder of results/, CPU type and OpenBLAS kernels)
-EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17 (its own choice: SkylakeX's)"),
-           ("cpu_type/epyc_f25m1/runs", "AVX2 EPYC, family 25, model 1 (Haswell's)"),
-           ("sweep_from_nothing/runs", "AVX2 EPYC (Haswell's)"))
+SETTINGS = ("haswell", "skylakex", "pinned", "pinned_skylakex")
+#: what the runs made before the pin had in OPENBLAS_CORETYPE (they did not record it)
+BEFORE_PIN = {"haswell": "Haswell (the shell's; not recorded)", "skylakex": "SkylakeX (not recorded)"}
+#: earlier runs, by the machine that made them: (folder of results/, CPU type)
+EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
+           ("cpu_type/epyc_f25m1/runs", "AVX2 EPYC, family 25, model 1 (no AVX-512 kernels)"),
+           ("sweep_from_nothing/runs", "AVX2 EPYC (no AVX-512 kernels)"))
 
 
 def differing(a: list, b: list) -> tuple[str, str]:
@@ -42,7 +45,10 @@ def table() -> str:
         for name in sorted(here):
             for seed, x in sorted(here[name].items()):
                 mine = (x["provenance"].get("checkpoint_sha256") or {}).get("stage2")
-                core = x["provenance"]["cpu"].get("openblas") or x["provenance"]["cpu"]["env"].get("OPENBLAS_CORETYPE") or "Haswell (chosen)"
+                cpu_here = x["provenance"]["cpu"]
+                core = cpu_here.get("openblas") or BEFORE_PIN[setting]
+                if "OPENBLAS_CORETYPE" in cpu_here["env"]:
+                    core += f" (`OPENBLAS_CORETYPE={cpu_here['env']['OPENBLAS_CORETYPE'] or ''}`)"
                 for folder, cpu in EARLIER:
                     e = earlier[folder].get(name, {}).get(seed)
                     if e is None or (e["provenance"].get("checkpoint_sha256") or {}).get("stage2") != mine:
