@@ -25,7 +25,9 @@ BEFORE_PIN = {"haswell": "Haswell (the shell's; not recorded)", "skylakex": "Sky
 #: earlier runs, by the machine that made them: (folder of results/, CPU type)
 EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
            ("cpu_type/epyc_f25m1/runs", "AVX2 EPYC, family 25, model 1 (no AVX-512 kernels)"),
-           ("sweep_from_nothing/runs", "AVX2 EPYC (no AVX-512 kernels)"))
+           ("sweep_from_nothing/runs", "AVX2 EPYC (no AVX-512 kernels)"),
+           ("more_seeds/runs", "seeds 3-5: AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
+           ("cpu_type/zen5/runs", "AVX-512 EPYC, family 26, model 2 (kernels not recorded)"))
 
 
 def differing(a: list, b: list) -> tuple[str, str]:
