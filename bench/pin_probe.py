@@ -70,7 +70,7 @@ def main():
     from drif.run import cpu_level
     lvl = cpu_level()
     print(f"{lvl['model']}; numpy {' '.join(lvl['numpy_simd'] or [])}; torch {lvl['torch_cpu']}")
-    base = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV[2:]}     # the torch-side ones
+    base = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV[2:5]}    # the torch-side ones
     for label, change in SETTINGS.items():
         out = subprocess.run([sys.executable, __file__, "--child"], env=dict(base, **change), capture_output=True, text=True)
         err = (out.stderr.strip().splitlines() or ["no output"])[-1]
