@@ -274,7 +274,8 @@ def openblas_core() -> str | None:
             fn = getattr(handle, name, None)
             if fn is not None:
                 fn.restype = ctypes.c_char_p
-                return fn().decode().strip()
+                core = fn()
+                return core.decode().strip() if core else None
     return None
 
 
