@@ -22,7 +22,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 SETTINGS = {"as drif runs (its pin)": None, "OpenBLAS's own choice": "own", "OPENBLAS_CORETYPE= (empty)": "",
             "Haswell": "Haswell",
             "SkylakeX": "SkylakeX", "Sandybridge (AVX, no FMA)": "Sandybridge"}
-NEEDS = {"Haswell": {"avx2", "fma"}, "SkylakeX": {"avx512f", "avx512dq", "avx512bw", "avx512vl"}, "Sandybridge": {"avx"}}
+NEEDS = {"SkylakeX": {"avx512f", "avx512dq", "avx512bw", "avx512vl"}, "Sandybridge": {"avx"}}
 
 
 def child() -> None:
@@ -52,7 +52,7 @@ def main():
         return child()
     sys.path.insert(0, os.path.join(ROOT, "src"))
     import drif
-    flags = drif._cpu_flags()
+    flags, NEEDS["Haswell"] = drif._cpu_flags(), drif.HASWELL_FLAGS
     print(f"pin here: {drif.BLAS_PINS or 'none (no AVX2 and FMA)'}")
     print(f"{'setting':30s} {'kernels':10s} {'hash':12s} {'=both rounded':>14s} {'=2nd fused':>11s}")
     base = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}

@@ -598,7 +598,7 @@ def test_a_run_refuses_openblas_kernels_other_than_the_pins_unless_the_environme
     monkeypatch.setattr(drif, "BLAS_PINS", {"OPENBLAS_CORETYPE": "Haswell"})
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
     check_kernel_pins(blas="Haswell")
-    check_kernel_pins(blas=None if drif._cpu_flags() >= {"avx2", "fma"} else "Haswell")   # this process: pinned in time
+    check_kernel_pins(blas=None if drif.HASWELL_FLAGS <= drif._cpu_flags() else "Haswell")   # this process: pinned in time
     with pytest.raises(ConfigError, match="OpenBLAS runs its SkylakeX kernels, not Haswell's.*import drif before numpy"
                                           ".*OPENBLAS_CORETYPE=Haswell"):
         check_kernel_pins(blas="SkylakeX")                              # numpy loaded first: OpenBLAS chose

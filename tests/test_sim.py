@@ -266,13 +266,11 @@ def _strip(log):
 
 
 def records(folder) -> dict:
-    """A run folder's route records by suite index, less their wall time (``duration_system``)."""
+    """A run folder's route records by suite index, less their wall time (``drif.report.driven``)."""
     import json
+    from drif.report import driven
     with open(os.path.join(folder, "route_records.json")) as f:
-        recs = json.load(f)["_checkpoint"]["records"]
-    for r in recs:
-        r["meta"].pop("duration_system")
-    return {r["index"]: r for r in recs}
+        return {r["index"]: driven(r) for r in json.load(f)["_checkpoint"]["records"]}
 
 
 def test_the_expert_drives_the_committed_records(tmp_path):

@@ -103,7 +103,8 @@ def _cpu_flags() -> set:
 #: numpy's OpenBLAS kernels: Haswell's wherever they can run (AVX2 and FMA), so that AVX-512
 #: machines compute numpy's dot products as AVX2 ones do; nothing where they cannot
 #: (``drif.run.openblas_core`` says which ones a process got; a late pin is refused there)
-BLAS_PINS = {"OPENBLAS_CORETYPE": "Haswell"} if {"avx2", "fma"} <= _cpu_flags() else {}
+HASWELL_FLAGS = frozenset({"avx2", "fma"})        # what OpenBLAS's Haswell kernels need
+BLAS_PINS = {"OPENBLAS_CORETYPE": "Haswell"} if HASWELL_FLAGS <= _cpu_flags() else {}
 if BLAS_PINS:
     os.environ.setdefault("OPENBLAS_CORETYPE", BLAS_PINS["OPENBLAS_CORETYPE"])
 
