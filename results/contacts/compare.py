@@ -6,7 +6,12 @@ against the benchmark's ``overlap``.
 
 Runs: ``runs/<agent>/seed_<s>`` here (``bench.contacts=shove``) and
 ``../cpu_type/epyc_f25m1/runs/<agent>/seed_<s>`` (the same agents, the same suite, the same
-machine type, under ``overlap``), paired route by route. Blocks: the agents (``agents``),
+machine type, under ``overlap``), paired route by route. The ablation rows at seed 1 were made on
+another machine type under drif's OpenBLAS pin: their ``overlap`` runs are in
+``overlap/runs/<agent>/seed_1``, with `drif` seed 1 there as the control. Its records must equal
+the epyc_f25m1 run's (block ``overlap_checks``, which also holds each run's stage-2 bytes and
+records against the sweep's in ``../runs/``); where the control fails, its (name, seed) is
+left out of the pairing and the comparisons with it read ``--``. Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per
 scenario type (``scenario_rows``); the same two for the pairs within each of the paper's four
@@ -26,6 +31,9 @@ from omegaconf import OmegaConf  # noqa: E402
 from drif.report import driven, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
+#: the overlap runs made on another machine type under the OpenBLAS pin (the ablation rows at seed 1)
+PINNED = os.path.join(HERE, "overlap")
+SWEEP = os.path.join(HERE, "..")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 #: every pair of Table I's four learned rows, the better by the paper's DS first (the first three: Table I's claims)
 COMPARISONS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"),
@@ -50,10 +58,10 @@ def pairs(x: dict, e: dict) -> list:
 
 
 def agents_table(here: dict, base: dict) -> str:
-    lines = ["| agent | seed | checkpoint (stage 2) | records changed | gained a collision | "
+    lines = ["| agent | seed | CPU, OpenBLAS kernels | checkpoint (stage 2) | records changed | gained a collision | "
              + " | ".join(f"{m} overlap / shove" for m in METRICS) + " | "
              + " | ".join(f"{m} shove − overlap" for m in ("DS", "SR", "CRoute")) + " |",
-             "|---|---|---|---|---|" + "---|" * (len(METRICS) + 3)]
+             "|---|---|---|---|---|---|" + "---|" * (len(METRICS) + 3)]
     for name in sorted(here):
         for seed in sorted(here[name]):
             x, e = here[name][seed], base[name][seed]
@@ -61,7 +69,7 @@ def agents_table(here: dict, base: dict) -> str:
             assert sha[0] == sha[1], f"{name} seed {seed}: the two runs drove other weights"
             p = pairs(x, e)
             runs = {"shove": {seed: x}, "overlap": {seed: e}}
-            lines.append(f"| `{name}` | {seed} | {sha[0][:8] if sha[0] else '—'} | {sum(driven(a) != driven(b) for a, b in p)}/{len(p)} | "
+            lines.append(f"| `{name}` | {seed} | {cpu(x)} | {sha[0][:8] if sha[0] else '—'} | {sum(driven(a) != driven(b) for a, b in p)}/{len(p)} | "
                          f"{gained(p)} | "
                          + " | ".join(f"{e['metrics'][m]:.2f} / {x['metrics'][m]:.2f}" for m in METRICS) + " | "
                          + " | ".join(paired_cells(runs, "shove", "overlap")) + " |")
@@ -140,14 +148,65 @@ def rows_table(here: dict, base: dict, comparisons: tuple = COMPARISONS) -> str:
             "difference means A has fewer.")
 
 
+def cpu(run: dict) -> str:
+    c = run["provenance"]["cpu"]
+    ids = c.get("cpuid") or {}
+    return f"{c['model']} fam. {ids.get('cpu family', '?')} m. {ids.get('model', '?')}, {c.get('openblas') or 'not recorded'}"
+
+
+def stage2(run: dict):
+    """The sha256 prefix of the stage-2 checkpoint a run drove (None for the rule agents)."""
+    return (run["provenance"].get("checkpoint_sha256") or {}).get("stage2")
+
+
+def same_records(a: dict, b: dict) -> int:
+    """Routes of two runs of the same suite whose records are equal, wall time aside."""
+    by_id = {r["route_id"]: driven(r) for r in b["records"]}
+    return sum(by_id.get(r["route_id"]) == driven(r) for r in a["records"])
+
+
+def with_pinned(base: dict, pinned: dict) -> tuple:
+    """(``base`` with ``pinned``'s runs added, the same for pairing rows across the two machine
+    types, the ``overlap_checks`` block). A (name, seed) in both is a control: it stays ``base``'s,
+    and where ``pinned``'s drove other weights or records, it is left out of the second (the other
+    machine type does not drive as this one, so its runs pair only among themselves)."""
+    sweep = load_runs(SWEEP)
+    merged = {n: dict(s) for n, s in base.items()}
+    failed = set()
+    lines = ["| agent | seed | CPU, OpenBLAS kernels | stage 2 | = sweep's bytes | records = sweep's | "
+             "records = epyc_f25m1's | DS here / sweep |", "|---|---|---|---|---|---|---|---|"]
+    for name in sorted(pinned):
+        for seed in sorted(pinned[name]):
+            x = pinned[name][seed]
+            s = sweep.get(name, {}).get(seed)
+            b = base.get(name, {}).get(seed)
+            if b is None:
+                merged.setdefault(name, {})[seed] = x
+                twin = "—"
+            else:
+                n = same_records(x, b)
+                twin = f"{n}/{len(x['records'])}"
+                if n != len(x["records"]) or stage2(x) != stage2(b):
+                    failed.add((name, seed))
+                    twin += " (control failed: not paired across machines)"
+            versus_sweep = (f"{'yes' if stage2(s) == stage2(x) else 'no'} | {same_records(x, s)}/{len(x['records'])}"
+                            if s else "— | —")
+            ds = f"{x['metrics']['DS']:.2f} / {s['metrics']['DS']:.2f}" if s else f"{x['metrics']['DS']:.2f} / —"
+            lines.append(f"| `{name}` | {seed} | {cpu(x)} | {(stage2(x) or '—')[:8]} | {versus_sweep} | {twin} | {ds} |")
+    cross = {n: {s: r for s, r in seeds.items() if (n, s) not in failed} for n, seeds in merged.items()}
+    return merged, cross, "\n".join(lines)
+
+
 def main():
     here, base = load_runs(HERE), load_runs(BASE)
+    base, cross, checks = with_pinned(base, load_runs(PINNED))
     write_blocks(os.path.join(HERE, "README.md"), (("agents", agents_table(here, base)),
                                                    ("scenarios", scenarios_table(here["drif"][0], base["drif"][0])),
                                                    ("rows", rows_table(here, base)),
                                                    ("scenario_rows", scenario_rows_table(here, base)),
-                                                   ("ablation_rows", rows_table(here, base, ABLATION_COMPARISONS)),
-                                                   ("ablation_scenario_rows", scenario_rows_table(here, base, ABLATIONS))))
+                                                   ("ablation_rows", rows_table(here, cross, ABLATION_COMPARISONS)),
+                                                   ("ablation_scenario_rows", scenario_rows_table(here, base, ABLATIONS)),
+                                                   ("overlap_checks", checks)))
 
 
 if __name__ == "__main__":
