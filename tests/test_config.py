@@ -142,11 +142,11 @@ CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
 @pytest.mark.skipif(not CONTACT_RUNS, reason="no contacts runs in this checkout")
 def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
     """results/contacts/ re-evaluates results/cpu_type/epyc_f25m1/'s agents (the ablation rows at
-    seed 1: results/contacts/overlap/'s), the same weights (by sha256: drif seed 0, the seed-1 and
+    seeds 1 and 2: results/contacts/overlap/'s), the same weights (by sha256: drif seed 0, the seed-1 and
     seed-2 runs and the ablation rows through that run's checkpoint, Table I's other seed-0
     learned rows retrained to its bytes), with ``bench.contacts=shove`` and nothing else changed."""
     from drif.run import config_diff
-    ablations = [(n, s) for n in ("absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static") for s in ("0", "1")]
+    ablations = [(n, s) for n in ("absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static") for s in ("0", "1", "2")]
     later_seeds = [(n, s) for n in ("drif", "drif_single", "tfpp", "tfpp_single") for s in ("1", "2")]
     assert sorted(_made(s)[:2] for s in CONTACT_RUNS) == sorted([("drif", "0"), ("drif_single", "0"), ("expert", "0"),
                                                                ("sanity_cruise", "0"), ("tfpp", "0"), ("tfpp_single", "0")]
@@ -161,7 +161,7 @@ def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
             assert list(diff) == ["agent.checkpoint"], saved
         else:                                                   # rule rows, or stage 2 retrained
             assert diff == {}, saved
-        overlap = ("contacts", "overlap") if seed == "1" and name not in later_names else ("cpu_type", "epyc_f25m1")
+        overlap = ("contacts", "overlap") if seed != "0" and name not in later_names else ("cpu_type", "epyc_f25m1")
         with open(os.path.join(os.path.dirname(saved), "run.json")) as f, \
                 open(os.path.join(ROOT, "results", *overlap, "runs", name, f"seed_{seed}", "run.json")) as g:
             sha = [(json.load(h)["provenance"].get("checkpoint_sha256") or {}).get("stage2") for h in (f, g)]
@@ -172,12 +172,12 @@ CONTACT_OVERLAP_RUNS = _saved_configs(os.path.join("contacts", "overlap", "runs"
 
 
 @pytest.mark.skipif(not CONTACT_OVERLAP_RUNS, reason="no contacts/overlap runs in this checkout")
-def test_the_contacts_overlap_runs_are_the_sweeps_seed_1_rows_remade_under_the_pin():
-    """results/contacts/overlap/: `drif` and the six ablation rows at seed 1, remade on another
+def test_the_contacts_overlap_runs_are_the_sweeps_rows_remade_under_the_pin():
+    """results/contacts/overlap/: `drif` and the six ablation rows at seeds 1 and 2, remade on another
     machine type under drif's OpenBLAS pin with the default command (paths aside). Each ran
     Haswell's kernels and trained the sweep's stage-2 bytes (results/runs/), and `drif`, the
-    control, drove all 220 of results/cpu_type/epyc_f25m1/'s records, which is what lets
-    results/contacts/compare.py pair these rows with that folder's `drif` seed 1."""
+    control, drove all 220 of results/cpu_type/epyc_f25m1/'s records at each seed, which is what
+    lets results/contacts/compare.py pair these rows with that folder's `drif`."""
     from drif.report import driven
     from drif.run import config_diff
 
@@ -186,7 +186,7 @@ def test_the_contacts_overlap_runs_are_the_sweeps_seed_1_rows_remade_under_the_p
             summary = json.load(f)
             return summary, [driven(r) for r in json.load(g)["_checkpoint"]["records"]]
     assert sorted(_made(s)[:2] for s in CONTACT_OVERLAP_RUNS) == sorted(
-        (n, "1") for n in ("drif", "absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static"))
+        (n, s) for n in ("drif", "absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static") for s in ("1", "2"))
     for saved in CONTACT_OVERLAP_RUNS:
         name, seed, made = _made(saved)
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
