@@ -136,6 +136,18 @@ def test_the_remade_cpu_type_runs_are_the_committed_command():
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
 
 
+def _run(folder: str) -> tuple:
+    """A run folder's run.json and its route records less their wall time (``drif.report.driven``)."""
+    from drif.report import driven
+    with open(os.path.join(folder, "run.json")) as f, open(os.path.join(folder, "route_records.json")) as g:
+        return json.load(f), [driven(r) for r in json.load(g)["_checkpoint"]["records"]]
+
+
+def _stage2(summary: dict):
+    """The stage-2 checkpoint digest a run.json records (None for the rule agents)."""
+    return (summary["provenance"].get("checkpoint_sha256") or {}).get("stage2")
+
+
 CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
 
 
@@ -164,7 +176,7 @@ def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
         overlap = ("contacts", "overlap") if seed != "0" and name not in later_names else ("cpu_type", "epyc_f25m1")
         with open(os.path.join(os.path.dirname(saved), "run.json")) as f, \
                 open(os.path.join(ROOT, "results", *overlap, "runs", name, f"seed_{seed}", "run.json")) as g:
-            sha = [(json.load(h)["provenance"].get("checkpoint_sha256") or {}).get("stage2") for h in (f, g)]
+            sha = [_stage2(json.load(h)) for h in (f, g)]
         assert sha[0] == sha[1] and (sha[0] is None) == name.startswith(("expert", "sanity")), saved
 
 
@@ -178,24 +190,18 @@ def test_the_contacts_overlap_runs_are_the_sweeps_rows_remade_under_the_pin():
     Haswell's kernels and trained the sweep's stage-2 bytes (results/runs/), and `drif`, the
     control, drove all 220 of results/cpu_type/epyc_f25m1/'s records at each seed, which is what
     lets results/contacts/compare.py pair these rows with that folder's `drif`."""
-    from drif.report import driven
     from drif.run import config_diff
-
-    def run(folder):
-        with open(os.path.join(folder, "run.json")) as f, open(os.path.join(folder, "route_records.json")) as g:
-            summary = json.load(f)
-            return summary, [driven(r) for r in json.load(g)["_checkpoint"]["records"]]
     assert sorted(_made(s)[:2] for s in CONTACT_OVERLAP_RUNS) == sorted(
         (n, s) for n in ("drif", "absolute", "r1_r2", "r3", "stage2_aux", "wo_risk", "wo_static") for s in ("1", "2"))
     for saved in CONTACT_OVERLAP_RUNS:
         name, seed, made = _made(saved)
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
-        summary, records = run(os.path.dirname(saved))
-        sweep, _ = run(os.path.join(ROOT, "results", "runs", name, f"seed_{seed}"))
+        summary, records = _run(os.path.dirname(saved))
+        sweep, _ = _run(os.path.join(ROOT, "results", "runs", name, f"seed_{seed}"))
         assert summary["provenance"]["cpu"]["openblas"] == "Haswell", saved
         assert summary["provenance"]["checkpoint_sha256"] == sweep["provenance"]["checkpoint_sha256"], saved
         if name == "drif":
-            twin, twin_records = run(os.path.join(ROOT, "results", "cpu_type", "epyc_f25m1", "runs", name, f"seed_{seed}"))
+            twin, twin_records = _run(os.path.join(ROOT, "results", "cpu_type", "epyc_f25m1", "runs", name, f"seed_{seed}"))
             assert twin["provenance"]["cpu"]["cpuid"] != summary["provenance"]["cpu"]["cpuid"], saved   # another machine type
             assert records == twin_records, saved
 
@@ -210,7 +216,6 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
     SkylakeX's OpenBLAS kernels; with the same weights, Haswell's drove an AVX2 EPYC's records (for
     seed 3, the family-26 EPYC's of 2026-12-21) and SkylakeX's the family-25 AVX-512 EPYC's
     (results/runs/, results/more_seeds/), route for route."""
-    from drif.report import driven
     from drif.run import config_diff
     made = sorted((saved.split(os.sep)[-5], *_made(saved)[:2]) for saved in OPENBLAS_RUNS)
     assert made == sorted([("haswell", "drif", "0"), ("haswell", "sanity_cruise", "0"), ("skylakex", "drif", "0"),
@@ -218,11 +223,6 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
                            ("pinned", "tfpp", "0"), ("pinned_skylakex", "sanity_cruise", "0"),
                            ("pinned_skylakex", "tfpp", "0"), ("pinned", "tfpp_single", "3"),
                            ("pinned_skylakex", "tfpp_single", "3")])
-
-    def run(folder):
-        with open(os.path.join(folder, "run.json")) as f, open(os.path.join(folder, "route_records.json")) as g:
-            return ((json.load(f)["provenance"].get("checkpoint_sha256") or {}).get("stage2"),
-                    [driven(r) for r in json.load(g)["_checkpoint"]["records"]])
     haswell = {"drif": "cpu_type/epyc_f25m1/runs", "tfpp": "sweep_from_nothing/runs", "sanity_cruise": "sweep_from_nothing/runs",
                "tfpp_single": "cpu_type/zen5/runs"}
     for saved in OPENBLAS_RUNS:
@@ -231,10 +231,10 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
         assert list(diff) == (["agent.checkpoint"] if (setting, name) in {("skylakex", "drif"), ("pinned", "drif"),
                                                                           ("pinned_skylakex", "tfpp"),
                                                                           ("pinned_skylakex", "tfpp_single")} else []), saved
-        sha, records = run(os.path.dirname(saved))
+        summary, records = _run(os.path.dirname(saved))
         against = (("more_seeds/runs" if int(seed) >= 3 else "runs") if "skylakex" in setting else haswell[name])
-        other_sha, other = run(os.path.join(ROOT, "results", against, name, f"seed_{seed}"))
-        assert sha == other_sha and records == other, (saved, against)
+        other, other_records = _run(os.path.join(ROOT, "results", against, name, f"seed_{seed}"))
+        assert _stage2(summary) == _stage2(other) and records == other_records, (saved, against)
 
 
 #: results/<folder>/ -> the override its README's commands add to a row and the seeds they made

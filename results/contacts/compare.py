@@ -6,12 +6,12 @@ against the benchmark's ``overlap``.
 
 Runs: ``runs/<agent>/seed_<s>`` here (``bench.contacts=shove``) and
 ``../cpu_type/epyc_f25m1/runs/<agent>/seed_<s>`` (the same agents, the same suite, the same
-machine type, under ``overlap``), paired route by route. The ablation rows at seed 1 were made on
-another machine type under drif's OpenBLAS pin: their ``overlap`` runs are in
-``overlap/runs/<agent>/seed_1``, with `drif` seed 1 there as the control. Its records must equal
+machine type, under ``overlap``), paired route by route. The ablation rows at seeds 1 and 2 were
+made on another machine type under drif's OpenBLAS pin: their ``overlap`` runs are in
+``overlap/runs/<agent>/seed_<s>``, with `drif` at each seed there as the control. Its records must equal
 the epyc_f25m1 run's (block ``overlap_checks``, which also holds each run's stage-2 bytes and
 records against the sweep's in ``../runs/``); where the control fails, its (name, seed) is
-left out of the pairing and the comparisons with it read ``--``. Blocks: the agents (``agents``),
+not paired with the other machine's runs (its comparisons at that seed are left out). Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per
 scenario type (``scenario_rows``); the same two for the pairs within each of the paper's four
@@ -28,10 +28,10 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import numpy as np  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
-from drif.report import driven, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import driven, equal_records, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
-#: the overlap runs made on another machine type under the OpenBLAS pin (the ablation rows at seed 1)
+#: the overlap runs made on another machine type under the OpenBLAS pin (the ablation rows at seeds 1 and 2)
 PINNED = os.path.join(HERE, "overlap")
 SWEEP = os.path.join(HERE, "..")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
@@ -65,7 +65,7 @@ def agents_table(here: dict, base: dict) -> str:
     for name in sorted(here):
         for seed in sorted(here[name]):
             x, e = here[name][seed], base[name][seed]
-            sha = [(r["provenance"].get("checkpoint_sha256") or {}).get("stage2") for r in (x, e)]
+            sha = [stage2(r) for r in (x, e)]
             assert sha[0] == sha[1], f"{name} seed {seed}: the two runs drove other weights"
             p = pairs(x, e)
             runs = {"shove": {seed: x}, "overlap": {seed: e}}
@@ -159,12 +159,6 @@ def stage2(run: dict):
     return (run["provenance"].get("checkpoint_sha256") or {}).get("stage2")
 
 
-def same_records(a: dict, b: dict) -> int:
-    """Routes of two runs of the same suite whose records are equal, wall time aside."""
-    by_id = {r["route_id"]: driven(r) for r in b["records"]}
-    return sum(by_id.get(r["route_id"]) == driven(r) for r in a["records"])
-
-
 def with_pinned(base: dict, pinned: dict) -> tuple:
     """(``base`` with ``pinned``'s runs added, the same for pairing rows across the two machine
     types, the ``overlap_checks`` block). A (name, seed) in both is a control: it stays ``base``'s,
@@ -184,12 +178,12 @@ def with_pinned(base: dict, pinned: dict) -> tuple:
                 merged.setdefault(name, {})[seed] = x
                 twin = "—"
             else:
-                n = same_records(x, b)
-                twin = f"{n}/{len(x['records'])}"
+                n, both = equal_records(x["records"], b["records"])
+                twin = f"{n}/{both}"
                 if n != len(x["records"]) or stage2(x) != stage2(b):
                     failed.add((name, seed))
                     twin += " (control failed: not paired across machines)"
-            versus_sweep = (f"{'yes' if stage2(s) == stage2(x) else 'no'} | {same_records(x, s)}/{len(x['records'])}"
+            versus_sweep = (f"{'yes' if stage2(s) == stage2(x) else 'no'} | " + "{}/{}".format(*equal_records(x["records"], s["records"]))
                             if s else "— | —")
             ds = f"{x['metrics']['DS']:.2f} / {s['metrics']['DS']:.2f}" if s else f"{x['metrics']['DS']:.2f} / —"
             lines.append(f"| `{name}` | {seed} | {cpu(x)} | {(stage2(x) or '—')[:8]} | {versus_sweep} | {twin} | {ds} |")

@@ -28,7 +28,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import driven, load_runs, paired_cells, write_blocks  # noqa: E402
+from drif.report import equal_records, load_runs, paired_cells, write_blocks  # noqa: E402
 
 PRE, CUR, XEON = "drif (EPYC, before f6a1bb3)", "drif (EPYC, current)", "drif (Xeon)"
 
@@ -83,9 +83,7 @@ REMADE = {"narrow_heads": ("Xeon", "more_seeds"), "zen5": ("EPYC fam. 26", "more
 
 def same_records(a: list, b: list) -> str:
     """How many of the routes both runs drove gave equal records (less their wall time), out of how many."""
-    x, y = ({r["route_id"]: driven(r) for r in recs} for recs in (a, b))
-    both = sorted(set(x) & set(y))
-    return f"{sum(x[i] == y[i] for i in both)}/{len(both)}"
+    return "{}/{}".format(*equal_records(a, b))
 
 
 def narrow_table() -> str:

@@ -80,6 +80,14 @@ def driven(record: dict) -> dict:
     return {**record, "meta": {k: v for k, v in record.get("meta", {}).items() if k != "duration_system"}}
 
 
+def equal_records(a: list, b: list) -> tuple[int, int]:
+    """(how many of the routes both record lists drove gave equal records, ``driven``; how many
+    both drove), by route id: for the results folders' scripts that ask whether two runs drove alike."""
+    x, y = ({r["route_id"]: driven(r) for r in recs} for recs in (a, b))
+    both = set(x) & set(y)
+    return sum(x[i] == y[i] for i in both), len(both)
+
+
 def merge_runs(*folders: str) -> dict:
     """``load_runs`` of several results folders, merged seed by seed (the default's seeds 0-2 in
     ``results/`` and more seeds elsewhere). A (name, seed) in two of them is an error, named."""
