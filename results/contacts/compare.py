@@ -14,8 +14,10 @@ records against the sweep's in ``../runs/``); where the control fails, its (name
 not paired with the other machine's runs (its comparisons at that seed are left out). Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per
-scenario type (``scenario_rows``); the same two for the pairs within each of the paper's four
-ablation tables and the six ablation rows (``ablation_rows``, ``ablation_scenario_rows``).
+scenario type (``scenario_rows``, seed 0; ``scenario_rows_pooled``, seeds 0-2); the same for
+the pairs within each of the paper's four ablation tables and the six ablation rows
+(``ablation_rows``, ``ablation_scenario_rows``, ``ablation_scenario_rows_pooled``); where the
+ten rows' losses fall over seeds 0-2 (``losses``).
 """
 import os
 import sys
@@ -102,15 +104,50 @@ LEARNED = tuple(dict.fromkeys(n for pair in COMPARISONS for n in pair))
 ABLATIONS = tuple(dict.fromkeys(n for t in _TABLES["tables"].values() for n in t["rows"] if n != "drif"))
 
 
-def scenario_rows_table(here: dict, base: dict, names: tuple = LEARNED) -> str:
-    """Per scenario type and learned row at seed 0: DS shove − overlap, and the routes that gained a collision."""
-    rows = [n for n in names if 0 in here.get(n, {}) and 0 in base.get(n, {})]
-    split = [by_scenario(pairs(here[n][0], base[n][0])) for n in rows]
-    lines = ["| scenario | routes | " + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
+def scenario_rows_table(here: dict, base: dict, names: tuple = LEARNED, seeds: tuple = (0,)) -> str:
+    """Per scenario type and learned row: DS shove − overlap, and the routes that gained a
+    collision, over the routes of ``seeds`` pooled (a route counts once per seed). A row missing
+    any of the seeds under either rule is left out."""
+    rows = [n for n in names if all(s in here.get(n, {}) and s in base.get(n, {}) for s in seeds)]
+    split = [by_scenario([p for s in seeds for p in pairs(here[n][s], base[n][s])]) for n in rows]
+    lines = ["| scenario | " + ("routes" if seeds == (0,) else "routes × seeds") + " | "
+             + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
     for cells in zip(*split):
         assert len({s for s, _ in cells}) == 1, "the rows drove other scenario types"
         lines.append(f"| {cells[0][0]} | {len(cells[0][1])} | " + " | ".join(f"{ds_change(sel):+.2f} ({gained(sel)})" for _, sel in cells) + " |")
-    return "\n".join(lines) + "\n\nEach cell: DS shove − overlap over the scenario's routes (in brackets, the routes that gained their first collision)."
+    over, unit = (("the scenario's routes", "routes") if seeds == (0,) else
+                  (f"the scenario's routes at seeds {', '.join(map(str, seeds))} pooled", "route runs"))
+    return "\n".join(lines) + f"\n\nEach cell: DS shove − overlap over {over} (in brackets, the {unit} that gained their first collision)."
+
+
+def losses_table(here: dict, base: dict, names: tuple, seeds: tuple = (0, 1, 2), top: int = 5) -> str:
+    """Where the rule's DS losses fall, over ``seeds`` pooled: the ``top`` scenario types with
+    the largest loss over all ``names`` together, and per row the share of its loss in them, its
+    route runs that gained a first collision in them, and its worst type at each seed."""
+    split = {n: [p for s in seeds for p in pairs(here[n][s], base[n][s])] for n in names}
+
+    def loss(p):  # DS shove − overlap summed per scenario type
+        out = {}
+        for a, b in p:
+            out[a["scenario_name"]] = out.get(a["scenario_name"], 0.0) + a["scores"]["score_composed"] - b["scores"]["score_composed"]
+        return out
+
+    total = {}
+    for p in split.values():
+        for k, v in loss(p).items():
+            total[k] = total.get(k, 0.0) + v
+    worst = sorted(total, key=lambda k: total[k])[:top]
+    whole = sum(total.values())
+    lines = [f"The {top} types with the largest loss over the {len(names)} rows: "
+             + ", ".join(f"`{k}` {total[k] / whole:.0%}" for k in worst) + f" of it ({sum(total[k] for k in worst) / whole:.0%} together).", "",
+             "| row | share of its loss in them | route runs that gained a collision: in them / all | worst type at seed "
+             + ", ".join(map(str, seeds)) + " |", "|---|---|---|---|"]
+    for n, p in split.items():
+        own = loss(p)
+        at = [min(sel, key=lambda t: ds_change(t[1]))[0] for sel in (by_scenario(pairs(here[n][s], base[n][s]))[:-1] for s in seeds)]
+        lines.append(f"| `{n}` | {sum(own.get(k, 0.0) for k in worst) / sum(own.values()):.0%} | "
+                     f"{gained([q for q in p if q[0]['scenario_name'] in worst])} / {gained(p)} | " + ", ".join(f"`{t}`" for t in at) + " |")
+    return "\n".join(lines)
 
 
 def change(by_rule: dict, metric: str) -> tuple:
@@ -200,6 +237,9 @@ def main():
                                                    ("scenario_rows", scenario_rows_table(here, base)),
                                                    ("ablation_rows", rows_table(here, cross, ABLATION_COMPARISONS)),
                                                    ("ablation_scenario_rows", scenario_rows_table(here, base, ABLATIONS)),
+                                                   ("scenario_rows_pooled", scenario_rows_table(here, base, seeds=(0, 1, 2))),
+                                                   ("ablation_scenario_rows_pooled", scenario_rows_table(here, base, ABLATIONS, (0, 1, 2))),
+                                                   ("losses", losses_table(here, base, LEARNED + ABLATIONS)),
                                                    ("overlap_checks", checks)))
 
 
