@@ -18,7 +18,7 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 import numpy as np  # noqa: E402
 
-from drif.report import LOWER_IS_BETTER, load_runs, mean_ci, paired_line, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import LOWER_IS_BETTER, driven, equal_records, load_runs, mean_ci, paired_line, paired_stats, route_differences, write_blocks  # noqa: E402
 
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 SCENARIO = "HardBrake"
@@ -57,15 +57,16 @@ def seeds_table(runs: dict) -> str:
 
 
 def scenarios_table(runs: dict) -> str:
-    """Per scenario type, pooled over the seeds: routes whose record changed, the mean DS
-    difference drive on - stop, and the routes that gained or lost their collisions."""
+    """Per scenario type, pooled over the seeds: routes whose record changed (``driven``: the
+    whole record less its wall time, as results/contacts/ counts them), the mean DS difference
+    drive on - stop, and the routes that gained or lost their collisions."""
     rows: dict = {}
     for s in sorted(runs["drive_on"]):
         before = {r["route_id"]: r for r in runs["stop"][s]["records"]}
         for r in runs["drive_on"][s]["records"]:
             o, row = before[r["route_id"]], rows.setdefault(r["scenario_name"], [0, 0, [], 0, 0])
             row[0] += 1
-            row[1] += (r["scores"], r["infractions"], r["status"]) != (o["scores"], o["infractions"], o["status"])
+            row[1] += driven(r) != driven(o)
             row[2].append(r["scores"]["score_composed"] - o["scores"]["score_composed"])
             n, n0 = r["drif"]["n_collisions"], o["drif"]["n_collisions"]
             row[3] += n > 0 and n0 == 0
@@ -77,7 +78,7 @@ def scenarios_table(runs: dict) -> str:
         out.append(f"| {name} | {n} | {changed} | {np.mean(d):+.2f} | {gained} | {lost} |")
     tot = [sum(r[i] for r in rows.values()) for i in (0, 1, 3, 4)]
     out.append(f"| all | {tot[0]} | {tot[1]} | {np.mean([x for r in rows.values() for x in r[2]]):+.2f} | {tot[2]} | {tot[3]} |")
-    return "\n".join(out)
+    return "\n".join(out + ["", "changed: route records that differ in anything but their wall time (`drif.report.driven`)."])
 
 
 def rule(runs: dict) -> str:
@@ -105,14 +106,12 @@ def expert_line() -> str | None:
     if stop is None or on is None:
         return None
 
-    def rec(r):
-        return {x["route_id"]: (x["scores"], x["infractions"], x["status"]) for x in r["records"]}
-    a, b = rec(stop), rec(on)
-    changed = sum(a[k] != b[k] for k in a)
+    changed, both = equal_records(on["records"], stop["records"])
+    changed = both - changed
     return (f"- the expert (`../runs/expert/seed_0`, the same suite): DS {stop['metrics']['DS']:.2f} under the benchmark's "
             f"rule, {on['metrics']['DS']:.2f} with hit vehicles driving on (SR {stop['metrics']['SR']:.2f}, "
             f"{on['metrics']['SR']:.2f}; CRoute {stop['metrics']['CRoute']:.2f}, {on['metrics']['CRoute']:.2f}); "
-            f"{changed} of {len(a)} route records differ ({on['provenance']['wall_time_s']['eval']:.0f} s)")
+            f"{changed} of {both} route records differ ({on['provenance']['wall_time_s']['eval']:.0f} s)")
 
 
 def main():
