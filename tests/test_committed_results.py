@@ -2,13 +2,15 @@
 
 No simulation and no training: ``python -m drif.report`` (README's tables block and
 ``results/tables/``, and the four recipe folders' own tables) and every ``results/*/*.py`` that
-writes README blocks (``drif.report.write_blocks``) are run again, each writing into copies, and the
-copies must equal the committed files. A change to the report code, a compare script or a run
+writes README blocks (``SCRIPTS``) are run again, each writing into copies, and the
+copies must equal the committed files (a script that skips a block for want of its runs leaves
+that block unchecked). A change to the report code, a compare script or a run
 folder that would change a committed number fails here until its command is rerun and the output
 committed; the failure names the file, the command and the first line that differs.
 """
 import difflib
 import glob
+import json
 import os
 import shutil
 import subprocess
@@ -22,36 +24,35 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results")
 #: the results folders whose own tables ``python -m drif.report --results results/<f> --readme ''`` writes
 RECIPE_FOLDERS = ("blind_recipe", "paper_recipe", "sweep_from_nothing", "wide_heads_recipe")
-#: a script's extra invocations, beside the plain one
-EXTRA_ARGS = {"sweep_from_nothing/status.py": (["--folder", "results/sweep_narrow_heads", "--runs", "results"],)}
-#: runs a results script with drif.report.write_block redirected to copies of the READMEs it writes
+#: every results script that writes README blocks (each through drif.report.write_blocks, ema's
+#: through lr_schedule's main), with its invocations; results/recovery/compare.py only prints
+SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_type/compare.py", "ema/compare.py",
+                             "ema_rows/compare.py", "hit_vehicles/compare.py", "lr_schedule/compare.py",
+                             "more_routes/compare.py", "more_routes/spread.py", "more_seeds/compare.py",
+                             "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py",
+                             "path_recipe/status.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
+                             "sweep_narrow_heads/by_scenario.py")]
+SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads", "--runs", "results"]))
+#: runs a results script with drif.report.write_block redirected to copies of the READMEs it
+#: writes (``<n>.md`` in the copies folder, and ``copies.json``: each copy -> its README's path)
 RUNNER = """
-import os, runpy, shutil, sys
-root, script, copies, *args = sys.argv[1:]
+import json, os, runpy, shutil, sys
+script, copies, *args = sys.argv[1:]
 import drif.report as r
-real = r.write_block
+real, made = r.write_block, {}
 def to_copy(readme, name, body):
-    rel = os.path.relpath(os.path.abspath(readme), root)
-    dst = os.path.join(copies, rel.replace(os.sep, "__"))
-    if not os.path.exists(dst):
-        shutil.copyfile(readme, dst)
-    return real(dst, name, body)
+    readme = os.path.abspath(readme)
+    if readme not in made:
+        made[readme] = os.path.join(copies, f"{len(made)}.md")
+        shutil.copyfile(readme, made[readme])
+        with open(os.path.join(copies, "copies.json"), "w") as f:
+            json.dump({v: k for k, v in made.items()}, f)
+    return real(made[readme], name, body)
 r.write_block = to_copy
 sys.argv = [script, *args]
 sys.path.insert(0, os.path.dirname(script))     # as `python <script>` puts it
 runpy.run_path(script, run_name="__main__")
 """
-
-
-def _scripts():
-    out = []
-    for path in sorted(glob.glob(os.path.join(RESULTS, "*", "*.py"))):
-        with open(path) as f:
-            if "write_blocks(" not in f.read():
-                continue
-        rel = os.path.relpath(path, RESULTS)
-        out += [(rel, [])] + [(rel, a) for a in EXTRA_ARGS.get(rel, ())]
-    return out
 
 
 def _same(committed: str, written: str, command: str):
@@ -62,29 +63,32 @@ def _same(committed: str, written: str, command: str):
     if a != b:
         diff = [line for line in difflib.unified_diff(a.splitlines(), b.splitlines(), lineterm="", n=0)
                 if line[:1] in "+-" and not line.startswith(("---", "+++"))]
-        first = [next((line[1:][:160] for line in diff if line[0] == sign), "") for sign in "-+"]
-        pytest.fail(f"{os.path.relpath(committed, ROOT)} is not what `{command}` writes (committed {first[0]!r}, "
-                    f"written {first[1]!r}); rerun it and commit the result")
-
-
-SCRIPTS = _scripts()
+        first = [next((repr(line[1:][:160]) for line in diff if line[0] == sign), "no line") for sign in "-+"]
+        pytest.fail(f"{os.path.relpath(committed, ROOT)} is not what `{command}` writes (committed {first[0]}, "
+                    f"written {first[1]}); rerun it and commit the result")
 
 
 def test_every_block_writing_script_is_checked():
-    """The glob finds the compare and status scripts (a renamed marker would empty it silently)."""
-    assert len(SCRIPTS) >= 16 and ("contacts/compare.py", []) in SCRIPTS
+    """Every results script that calls write_blocks is in SCRIPTS, and every one listed exists."""
+    listed = {s for s, _ in SCRIPTS}
+    for path in glob.glob(os.path.join(RESULTS, "*", "*.py")):
+        with open(path) as f:
+            if "write_blocks(" in f.read():
+                assert os.path.relpath(path, RESULTS) in listed, f"{path} writes README blocks: add it to SCRIPTS"
+    assert all(os.path.exists(os.path.join(RESULTS, s)) for s in listed)
 
 
 @pytest.mark.parametrize("script,args", SCRIPTS, ids=[" ".join([s, *a]) for s, a in SCRIPTS])
 def test_results_script_rewrites_its_committed_blocks_unchanged(script, args, tmp_path):
     command = " ".join(["python", f"results/{script}", *args])
-    p = subprocess.run([sys.executable, "-c", RUNNER, ROOT, os.path.join(RESULTS, script), str(tmp_path), *args],
+    p = subprocess.run([sys.executable, "-c", RUNNER, os.path.join(RESULTS, script), str(tmp_path), *args],
                        cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, f"`{command}` failed: {p.stderr.strip().splitlines()[-1:]}"
-    copies = sorted(os.listdir(tmp_path))
-    assert copies, f"`{command}` wrote no README block"
-    for name in copies:
-        _same(os.path.join(ROOT, name.replace("__", os.sep)), str(tmp_path / name), command)
+    assert (tmp_path / "copies.json").exists(), f"`{command}` wrote no README block"
+    with open(tmp_path / "copies.json") as f:
+        copies = json.load(f)
+    for copy, readme in copies.items():
+        _same(readme, copy, command)
 
 
 @pytest.mark.parametrize("folder", ["", *RECIPE_FOLDERS])

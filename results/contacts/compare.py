@@ -110,12 +110,12 @@ def scenario_rows_table(here: dict, base: dict, names: tuple = LEARNED, seeds: t
     any of the seeds under either rule is left out."""
     rows = [n for n in names if all(s in here.get(n, {}) and s in base.get(n, {}) for s in seeds)]
     split = [by_scenario([p for s in seeds for p in pairs(here[n][s], base[n][s])]) for n in rows]
-    lines = ["| scenario | " + ("routes" if seeds == (0,) else "routes × seeds") + " | "
+    lines = ["| scenario | " + ("routes" if len(seeds) == 1 else "routes × seeds") + " | "
              + " | ".join(f"`{n}`" for n in rows) + " |", "|---|---|" + "---|" * len(rows)]
     for cells in zip(*split):
         assert len({s for s, _ in cells}) == 1, "the rows drove other scenario types"
         lines.append(f"| {cells[0][0]} | {len(cells[0][1])} | " + " | ".join(f"{ds_change(sel):+.2f} ({gained(sel)})" for _, sel in cells) + " |")
-    over, unit = (("the scenario's routes", "routes") if seeds == (0,) else
+    over, unit = ((f"the scenario's routes{'' if seeds == (0,) else f' at seed {seeds[0]}'}", "routes") if len(seeds) == 1 else
                   (f"the scenario's routes at seeds {', '.join(map(str, seeds))} pooled", "route runs"))
     return "\n".join(lines) + f"\n\nEach cell: DS shove − overlap over {over} (in brackets, the {unit} that gained their first collision)."
 
@@ -147,7 +147,7 @@ def losses_table(here: dict, base: dict, names: tuple, seeds: tuple = (0, 1, 2),
         at = [min(sel, key=lambda t: ds_change(t[1]))[0] for sel in (by_scenario(pairs(here[n][s], base[n][s]))[:-1] for s in seeds)]
         lines.append(f"| `{n}` | {sum(own.get(k, 0.0) for k in worst) / sum(own.values()):.0%} | "
                      f"{gained([q for q in p if q[0]['scenario_name'] in worst])} / {gained(p)} | " + ", ".join(f"`{t}`" for t in at) + " |")
-    return "\n".join(lines)
+    return "\n".join(lines + ["", "Worst type: the one with the largest DS loss at that seed (ties: the first by name)."])
 
 
 def change(by_rule: dict, metric: str) -> tuple:
