@@ -5,7 +5,8 @@ import os
 import numpy as np
 import pytest
 
-from drif.report import control_pairs, control_table, mean_ci, merge_runs, report, seed_batches, seed_parts, table1_md, write_blocks
+from drif.report import (control_pairs, control_table, equal_records, mean_ci, merge_runs, report, routes_apart, seed_batches,
+                         seed_parts, table1_md, write_blocks)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -323,3 +324,19 @@ def test_write_blocks_writes_between_markers_and_names_a_missing_pair(tmp_path, 
     assert "new" in capsys.readouterr().out
     with pytest.raises(SystemExit, match="missing.md"):
         write_blocks(str(tmp_path / "missing.md"), (("a", "x"),))
+
+
+def test_equal_records_and_routes_apart_ignore_wall_time_and_pair_by_route_id():
+    """Two runs drove alike where their records differ only in wall time; the routes apart are
+    named by suite index, in suite order, whatever the order of the lists; a route one run lacks
+    is in neither count."""
+    def rec(i, ds, wall):
+        return {"index": i, "route_id": f"r{i}", "scores": {"score_composed": ds},
+                "meta": {"duration_game": 10.0, "duration_system": wall}}
+    a = [rec(0, 50.0, 1.0), rec(1, 60.0, 2.0), rec(2, 70.0, 3.0), rec(3, 80.0, 4.0)]
+    b = [rec(3, 80.5, 9.0), rec(2, 70.0, 9.0), rec(0, 51.0, 9.0)]           # route 1 missing, 0 and 3 changed
+    assert equal_records(a, b) == (1, 3)
+    assert routes_apart(a, b) == routes_apart(b, a) == [0, 3]
+    assert equal_records(a, a) == (4, 4) and routes_apart(a, a) == []
+    b[1]["meta"]["duration_game"] = 11.0                                       # any other field counts
+    assert routes_apart(a, b) == [0, 2, 3]

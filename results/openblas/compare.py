@@ -17,7 +17,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import driven, load_runs, write_blocks  # noqa: E402
+from drif.report import equal_records, load_runs, routes_apart, write_blocks  # noqa: E402
 
 SETTINGS = ("haswell", "skylakex", "pinned", "pinned_skylakex")
 #: what the runs made before the pin had in OPENBLAS_CORETYPE (they did not record it)
@@ -32,10 +32,7 @@ EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
 
 def differing(a: list, b: list) -> tuple[str, str]:
     """(equal/both, the suite indices of the routes that differ) over the routes both runs drove."""
-    x, y = ({r["route_id"]: (r["index"], driven(r)) for r in recs} for recs in (a, b))
-    both = sorted(set(x) & set(y), key=lambda k: x[k][0])
-    off = [str(x[k][0]) for k in both if x[k][1] != y[k][1]]
-    return f"{len(both) - len(off)}/{len(both)}", ", ".join(off) or "—"
+    return "{}/{}".format(*equal_records(a, b)), ", ".join(map(str, routes_apart(a, b))) or "—"
 
 
 def table() -> str:

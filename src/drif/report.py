@@ -88,6 +88,13 @@ def equal_records(a: list, b: list) -> tuple[int, int]:
     return sum(x[i] == y[i] for i in both), len(both)
 
 
+def routes_apart(a: list, b: list) -> list[int]:
+    """The suite indices of the routes both record lists drove whose records differ (``driven``),
+    in suite order: the routes that ``equal_records`` counts as not equal."""
+    x, y = ({r["route_id"]: r for r in recs} for recs in (a, b))
+    return sorted(x[i]["index"] for i in set(x) & set(y) if driven(x[i]) != driven(y[i]))
+
+
 def merge_runs(*folders: str) -> dict:
     """``load_runs`` of several results folders, merged seed by seed (the default's seeds 0-2 in
     ``results/`` and more seeds elsewhere). A (name, seed) in two of them is an error, named."""
