@@ -211,18 +211,18 @@ OPENBLAS_RUNS = _saved_configs(os.path.join("openblas", "*", "runs"))
 
 @pytest.mark.skipif(not OPENBLAS_RUNS, reason="no openblas runs in this checkout")
 def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_kernels_predict():
-    """results/openblas/: seed 0 of drif, tfpp and sanity_cruise and seed 3 of tfpp_single with the
+    """results/openblas/: seed 0 of drif, tfpp and sanity_cruise and seeds 3-5 of tfpp_single with the
     default commands (the second of each pair through the first's checkpoint), under Haswell's or
     SkylakeX's OpenBLAS kernels; with the same weights, Haswell's drove an AVX2 EPYC's records (for
-    seed 3, the family-26 EPYC's of 2026-12-21) and SkylakeX's the family-25 AVX-512 EPYC's
+    seeds 3-5, the family-26 EPYC's of 2026-12-21) and SkylakeX's the family-25 AVX-512 EPYC's
     (results/runs/, results/more_seeds/), route for route."""
     from drif.run import config_diff
     made = sorted((saved.split(os.sep)[-5], *_made(saved)[:2]) for saved in OPENBLAS_RUNS)
     assert made == sorted([("haswell", "drif", "0"), ("haswell", "sanity_cruise", "0"), ("skylakex", "drif", "0"),
                            ("skylakex", "sanity_cruise", "0"), ("pinned", "drif", "0"), ("pinned", "sanity_cruise", "0"),
                            ("pinned", "tfpp", "0"), ("pinned_skylakex", "sanity_cruise", "0"),
-                           ("pinned_skylakex", "tfpp", "0"), ("pinned", "tfpp_single", "3"),
-                           ("pinned_skylakex", "tfpp_single", "3")])
+                           ("pinned_skylakex", "tfpp", "0")]
+                          + [(setting, "tfpp_single", seed) for setting in ("pinned", "pinned_skylakex") for seed in "345"])
     haswell = {"drif": "cpu_type/epyc_f25m1/runs", "tfpp": "sweep_from_nothing/runs", "sanity_cruise": "sweep_from_nothing/runs",
                "tfpp_single": "cpu_type/zen5/runs"}
     for saved in OPENBLAS_RUNS:

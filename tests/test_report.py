@@ -340,3 +340,53 @@ def test_equal_records_and_routes_apart_ignore_wall_time_and_pair_by_route_id():
     assert equal_records(a, a) == (4, 4) and routes_apart(a, a) == []
     b[1]["meta"]["duration_game"] = 11.0                                       # any other field counts
     assert routes_apart(a, b) == [0, 2, 3]
+
+
+def test_diff_runs_names_settings_bytes_routes_and_paired_differences(tmp_path):
+    """``python -m drif.report --diff A B``: the settings that differ (a head on in one run only
+    shown as one line), the checkpoint bytes, the routes driven otherwise by suite index, A − B
+    paired per route and per scenario type; a folder that is no finished run exits naming it."""
+    import shutil
+    from drif.report import diff_runs, main
+
+    def folder(name, cfg_from, scores, sha):
+        d = tmp_path / name
+        d.mkdir()
+        shutil.copyfile(os.path.join(ROOT, "results", "runs", cfg_from, "seed_0", "config.yaml"), d / "config.yaml")
+        recs = [{"index": i, "route_id": f"r{i}", "scenario_name": ("CutIn", "HardBrake")[i % 2],
+                 "scores": {"score_composed": float(s)}, "drif": {"success": s > 99, "n_collisions": int(s < 60)},
+                 "meta": {"duration_system": float(i)}} for i, s in enumerate(scores)]
+        (d / "route_records.json").write_text(json.dumps({"_checkpoint": {"records": recs}}))
+        m = {"DS": float(np.mean(scores)), "SR": 100.0 * float(np.mean([s > 99 for s in scores])),
+             "CRoute": 100.0 * float(np.mean([s < 60 for s in scores]))}
+        (d / "run.json").write_text(json.dumps({"metrics": m, "provenance": {"checkpoint_sha256": {"stage2": sha}}}))
+        return str(d)
+
+    a = folder("a", "drif", [100, 50, 80, 90], "aa" * 32)
+    b = folder("b", "tfpp", [100, 40, 80, 70], "bb" * 32)
+    text = diff_runs(a, b)
+    assert "- settings: 3 keys differ" in text
+    assert "`model.heads.risk`: A on (gamma=1.0, hidden=16, supervision=relative), B off" in text
+    assert "`train.stage2_aux`: A False, B True" in text
+    assert f"stage 2 checkpoint: A {'aa' * 8}, B {'bb' * 8}" in text
+    assert "2 of the 4 routes both drove are equal (less wall time); otherwise (suite index): 1, 3" in text
+    assert "| DS | 80.00 | 72.50 | +7.50 ±" in text
+    assert "| CutIn | 2 | 0 | +0.00 |" in text and "| HardBrake | 2 | 2 | +15.00 |" in text
+    same = diff_runs(a, a)
+    assert "- settings: 0 keys differ" in same and "the same bytes" in same and "4 of the 4 routes" in same
+    with pytest.raises(SystemExit, match=r"nothing: no run.json, so not a finished run folder"):
+        main(["--diff", a, str(tmp_path / "nothing")])
+
+
+def test_diff_runs_reads_the_committed_contacts_pair_as_results_contacts_does():
+    """On committed runs: `drif` seed 0 under the shove rule against the same weights under
+    overlap differs in the rule and the checkpoint it was given, drives 153 of 220 records alike
+    and loses 1.22 ± 0.83 DS, as results/contacts/README.md reports."""
+    from drif.report import diff_runs
+    a, b = (os.path.join(ROOT, "results", *p, "runs", "drif", "seed_0") for p in (("contacts",), ("cpu_type", "epyc_f25m1")))
+    if not (os.path.exists(os.path.join(a, "run.json")) and os.path.exists(os.path.join(b, "run.json"))):
+        pytest.skip("no committed contacts runs in this checkout")
+    text = diff_runs(a, b)
+    assert "- settings: 2 keys differ" in text and "`bench.contacts`: A shove, B <absent: overlap>" in text
+    assert "stage 2 checkpoint: the same bytes (b45099e8696cd1df)" in text
+    assert "153 of the 220 routes both drove are equal" in text and "| DS | 66.59 | 67.81 | -1.22 ± 0.83 |" in text

@@ -57,21 +57,30 @@ CLAIMS_BY_TABLE = {"table1": [0, 1, 2, 3, 4, 11], "static_risk": [5, 6], "risk_s
 
 
 def load_runs(results: str) -> dict:
-    """name -> seed -> {"metrics", "records"} for every finished run (run.json present)."""
+    """name -> seed -> {"metrics", "records", "provenance"} for every finished run (run.json present)."""
     runs: dict = {}
     for p in sorted(glob.glob(os.path.join(results, "runs", "*", "seed_*", "run.json"))):
         d = os.path.dirname(p)
         name, seed = os.path.basename(os.path.dirname(d)), int(os.path.basename(d).split("_")[1])
-        with open(p) as f:
-            summary = json.load(f)
-        recs = []
-        rp = os.path.join(d, "route_records.json")
-        if os.path.exists(rp):
-            with open(rp) as f:
-                recs = json.load(f)["_checkpoint"]["records"]
-        runs.setdefault(name, {})[seed] = {"metrics": summary["metrics"], "records": recs,
-                                           "provenance": summary.get("provenance", {})}
+        runs.setdefault(name, {})[seed] = load_run(d)
     return runs
+
+
+def load_run(folder: str) -> dict:
+    """One finished run folder (``<results>/runs/<name>/seed_<s>``): {"metrics", "records",
+    "provenance"}. A folder without ``run.json`` exits with a line that says so."""
+    p = os.path.join(folder, "run.json")
+    if not os.path.exists(p):
+        raise SystemExit(f"{folder}: no run.json, so not a finished run folder (pass <results>/runs/<name>/seed_<s> "
+                         "of a run that finished)")
+    with open(p) as f:
+        summary = json.load(f)
+    recs = []
+    rp = os.path.join(folder, "route_records.json")
+    if os.path.exists(rp):
+        with open(rp) as f:
+            recs = json.load(f)["_checkpoint"]["records"]
+    return {"metrics": summary["metrics"], "records": recs, "provenance": summary.get("provenance", {})}
 
 
 def driven(record: dict) -> dict:
@@ -142,6 +151,10 @@ def mean_ci(values: list) -> tuple[float, float | None]:
         return float(v[0]), None
     t = t975(len(v) - 1)
     return float(v.mean()), float(t * v.std(ddof=1) / math.sqrt(len(v)))
+
+
+#: the metrics ``per_route`` gives per route (means over routes, so they pair route by route)
+ROUTE_METRICS = ("DS", "SR", "CRoute", "Comfort")
 
 
 def per_route(records: list, metric: str) -> dict:
@@ -706,12 +719,92 @@ def _all(runs, pairs, metric):
     return res[k] + (pairs[k],)
 
 
+class _Block(list):
+    """The settings inside a config block that one run has and the other has not (``diff_runs``)."""
+
+
+def diff_runs(a: str, b: str) -> str:
+    """What differs between two finished run folders, as Markdown: their settings (``config.yaml``,
+    run-control keys left out), checkpoint bytes, CPU and kernels; how many routes both drove
+    alike and which not; A − B per metric paired per route; and A − B's DS per scenario type."""
+    from drif.run import saved_diff
+    runs = {"A": {0: load_run(a)}, "B": {0: load_run(b)}}
+    x, y = runs["A"][0], runs["B"][0]
+    cfg = [OmegaConf.to_container(OmegaConf.load(os.path.join(d, "config.yaml")), resolve=True)
+           if os.path.exists(os.path.join(d, "config.yaml")) else None for d in (a, b)]
+    out = [f"- A: `{a}`", f"- B: `{b}`"]
+    if None in cfg:
+        out.append("- settings: not compared (a folder has no config.yaml)")
+    else:
+        diff = saved_diff(*cfg)
+        blocks = [k for k, v in diff.items() if None in v]   # a block (a head, an option) on in one run only
+
+        def inside(k):
+            return next((p for p in blocks if k.startswith(p + ".")), None)
+        shown = {}
+        for k, (va, vb) in diff.items():
+            p = inside(k)
+            if p is None:
+                shown.setdefault(k, [va, vb])
+                continue
+            side = 0 if diff[p][1] is None else 1           # the run that has the block
+            shown.setdefault(p, list(diff[p]))
+            if not isinstance(shown[p][side], _Block):
+                shown[p][side] = _Block()
+            shown[p][side].append(f"{k[len(p) + 1:]}={(va, vb)[side]}")
+        out.append(f"- settings: {len(shown)} key{' differs' if len(shown) == 1 else 's differ'}"
+                   + "".join(f"\n  - `{k}`: " + ", ".join(f"{lab} " + (f"on ({', '.join(v)})" if isinstance(v, _Block) else
+                                                                     "off" if v is None else str(v)) for lab, v in zip("AB", vals))
+                             for k, vals in shown.items()))
+    sha = [(r["provenance"].get("checkpoint_sha256") or {}) for r in (x, y)]
+    for stage in sorted(set(sha[0]) | set(sha[1])):
+        u, v = (s.get(stage) for s in sha)
+        out.append(f"- {stage.replace('stage', 'stage ')} checkpoint: " + (f"the same bytes ({u[:16]})" if u == v else
+                                                f"A {(u or '—')[:16]}, B {(v or '—')[:16]}"))
+    for label, r in (("A", x), ("B", y)):
+        c = r["provenance"].get("cpu") or {}
+        ids = c.get("cpuid") or {}
+        out.append(f"- {label}'s machine: {c.get('model', 'not recorded')}"
+                   + (f", family {ids['cpu family']} model {ids['model']}" if "cpu family" in ids else "")
+                   + f", OpenBLAS {c.get('openblas') or 'not recorded'}; commit {str(r['provenance'].get('git_sha', '?'))[:8]}")
+    same, both = equal_records(x["records"], y["records"])
+    if not both:
+        out.append("- route records: no route in common (other suites), so nothing is paired")
+        return "\n".join(out)
+    apart = routes_apart(x["records"], y["records"])
+    shown = ", ".join(map(str, apart[:30])) + (f" (+{len(apart) - 30} more)" if len(apart) > 30 else "")
+    out.append(f"- route records: {same} of the {both} routes both drove are equal (less wall time)"
+               + (f"; otherwise (suite index): {shown}" if apart else ""))
+    out += ["", "| metric | A | B | A − B paired per route (95 % CI) |", "|---|---|---|---|"]
+    for m in ("DS", "SR", "CRoute", "Coll_per_km", "MA_mean", "Comfort"):
+        va, vb = (r["metrics"].get(m) for r in (x, y))
+        if va is None or vb is None:
+            continue
+        res = paired(runs, "A", "B", m) if m in ROUTE_METRICS else None
+        cell = "— (not a mean over routes)" if res is None else f"{res[0]:+.2f} ± {res[1]:.2f}" + (" (fewer is +)" if m in LOWER_IS_BETTER else "")
+        out.append(f"| {m} | {va:.2f} | {vb:.2f} | {cell} |")
+    out.append("\nCRoute and Coll_per_km: fewer is better, so a positive difference means fewer for A.")
+    by_id = {r["route_id"]: r for r in y["records"]}
+    pairs = [(r, by_id[r["route_id"]]) for r in x["records"] if r["route_id"] in by_id]
+    out += ["", "| scenario | routes | driven otherwise | DS A − B |", "|---|---|---|---|"]
+    for s in sorted({p["scenario_name"] for p, _ in pairs if "scenario_name" in p}):
+        sel = [(p, q) for p, q in pairs if p.get("scenario_name") == s]
+        d = np.mean([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel])
+        out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} |")
+    return "\n".join(out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m drif.report")
     ap.add_argument("--results", default="results")
     ap.add_argument("--ablations", default="ablations")
     ap.add_argument("--readme", default="README.md")
+    ap.add_argument("--diff", nargs=2, metavar=("RUN_A", "RUN_B"),
+                    help="print what differs between two run folders (<results>/runs/<name>/seed_<s>) and write nothing")
     a = ap.parse_args(argv)
+    if a.diff:
+        print(diff_runs(*a.diff))
+        return
     report(a.results, a.ablations, a.readme)
     print(f"[drif] tables written to {a.results}/tables/, charts to {a.results}/figures/")
 

@@ -164,9 +164,14 @@ def config_diff(saved: dict, cfg: DictConfig) -> dict:
     ``key -> (the run's value, the composed value)``. ``name`` is left out with the run-control
     keys: it only says which folder a run lives in, so a run copied to another variant's folder
     with the same settings is that variant's run."""
+    return saved_diff(saved, OmegaConf.to_container(cfg, resolve=True))
+
+
+def saved_diff(a: dict, b: dict) -> dict:
+    """``config_diff`` of two resolved configs as plain dicts (two runs' ``config.yaml``):
+    ``key -> (a's value, b's value)``, the run-control keys and ``name`` left out."""
     drop = RUN_CONTROL + ("name",)
-    a = _flat(_results_relevant(saved, drop))
-    b = _flat(_results_relevant(OmegaConf.to_container(cfg, resolve=True), drop))
+    a, b = (_flat(_results_relevant(c, drop)) for c in (a, b))
     return {k: (_shown(a, k), _shown(b, k)) for k in _differing(a, b)}
 
 
