@@ -366,7 +366,7 @@ def test_diff_runs_names_settings_bytes_routes_and_paired_differences(tmp_path):
     b = folder("b", "tfpp", [100, 40, 80, 70], "bb" * 32)
     text = diff_runs(a, b)
     assert "- settings: 3 keys differ" in text
-    assert "`model.heads.risk`: A on (gamma=1.0, hidden=16, supervision=relative), B off" in text
+    assert "`model.heads.risk`: A on (supervision=relative, gamma=1.0, hidden=16), B off" in text
     assert "`train.stage2_aux`: A False, B True" in text
     assert f"stage 2 checkpoint: A {'aa' * 8}, B {'bb' * 8}" in text
     assert "2 of the 4 routes both drove are equal (less wall time); otherwise (suite index): 1, 3" in text
@@ -374,8 +374,11 @@ def test_diff_runs_names_settings_bytes_routes_and_paired_differences(tmp_path):
     assert "| CutIn | 2 | 0 | +0.00 |" in text and "| HardBrake | 2 | 2 | +15.00 |" in text
     same = diff_runs(a, a)
     assert "- settings: 0 keys differ" in same and "the same bytes" in same and "4 of the 4 routes" in same
-    with pytest.raises(SystemExit, match=r"nothing: no run.json, so not a finished run folder"):
+    with pytest.raises(SystemExit, match=r"nothing: no such folder"):
         main(["--diff", a, str(tmp_path / "nothing")])
+    (tmp_path / "unfinished").mkdir()
+    with pytest.raises(SystemExit, match=r"unfinished: no run.json, so not a finished run folder"):
+        main(["--diff", str(tmp_path / "unfinished"), a])
 
 
 def test_diff_runs_reads_the_committed_contacts_pair_as_results_contacts_does():
@@ -390,3 +393,49 @@ def test_diff_runs_reads_the_committed_contacts_pair_as_results_contacts_does():
     assert "- settings: 2 keys differ" in text and "`bench.contacts`: A shove, B <absent: overlap>" in text
     assert "stage 2 checkpoint: the same bytes (b45099e8696cd1df)" in text
     assert "153 of the 220 routes both drove are equal" in text and "| DS | 66.59 | 67.81 | -1.22 ± 0.83 |" in text
+
+
+def test_diff_runs_on_committed_pairs_and_bad_folders(tmp_path):
+    """A rule-based agent against a learned one differs in the agent alone (the settings it never
+    reads left out on both sides); a head one run has is shown with all its settings, old
+    defaults too; an older run's bare digest is its stage-2 checkpoint; CPU kernels that differ are
+    named; an unreadable run.json or route_records.json exits with a line naming the file."""
+    import shutil
+    from drif.report import diff_runs
+    runs = os.path.join(ROOT, "results")
+
+    def there(*p):
+        d = os.path.join(runs, *p)
+        if not os.path.exists(os.path.join(d, "run.json")):
+            pytest.skip(f"no {d} in this checkout")
+        return d
+    text = diff_runs(there("runs", "expert", "seed_0"), there("runs", "drif", "seed_0"))
+    assert "- settings: 1 key differs\n  - `agent.kind`: A expert, B drif\n  (a rule-based agent" in text
+    wide = diff_runs(there("wide_heads_recipe", "runs", "tfpp", "seed_0"), there("wide_heads_recipe", "runs", "drif", "seed_0"))
+    assert "`model.heads.static`: A off, B on (classes=5, hidden=32)" in wide
+    old = diff_runs(there("hit_vehicles", "runs", "drif_drive_on", "seed_0"), there("more_routes", "runs", "drif", "seed_0"))
+    assert "stage 2 checkpoint: the same bytes (296df68ee406832e)" in old and "recorded `rule`: A drive_on" in old
+    cpu = diff_runs(there("sweep_from_nothing", "runs", "drif", "seed_0"), there("runs", "drif", "seed_0"))
+    assert "`torch_cpu` A AVX2, B AVX512" in cpu
+    bad = tmp_path / "bad"
+    shutil.copytree(there("runs", "drif", "seed_0"), bad, ignore=shutil.ignore_patterns("checkpoints"))
+    (bad / "route_records.json").write_text('{"x": 1}')
+    with pytest.raises(SystemExit, match=r"route_records.json: unreadable \(KeyError"):
+        diff_runs(str(bad), there("runs", "drif", "seed_0"))
+    (bad / "run.json").write_text("{")
+    with pytest.raises(SystemExit, match=r"bad/run.json: unreadable \(JSONDecodeError"):
+        diff_runs(str(bad), there("runs", "drif", "seed_0"))
+
+
+def test_saved_diff_leaves_the_configs_it_reads_as_they_were():
+    import copy
+    from drif.run import saved_diff
+    from omegaconf import OmegaConf
+    p = os.path.join(ROOT, "results", "wide_heads_recipe", "runs", "drif", "seed_0", "config.yaml")
+    if not os.path.exists(p):
+        pytest.skip("no wide_heads_recipe run in this checkout")
+    a = OmegaConf.to_container(OmegaConf.load(p), resolve=True)
+    b = copy.deepcopy(a)
+    b["seed"] = 7
+    before = copy.deepcopy((a, b))
+    assert saved_diff(a, b) == {"seed": (0, 7)} and (a, b) == before

@@ -69,18 +69,28 @@ def load_runs(results: str) -> dict:
 def load_run(folder: str) -> dict:
     """One finished run folder (``<results>/runs/<name>/seed_<s>``): {"metrics", "records",
     "provenance"}. A folder without ``run.json`` exits with a line that says so."""
+    if not os.path.isdir(folder):
+        raise SystemExit(f"{folder}: no such folder (pass <results>/runs/<name>/seed_<s>)")
     p = os.path.join(folder, "run.json")
     if not os.path.exists(p):
         raise SystemExit(f"{folder}: no run.json, so not a finished run folder (pass <results>/runs/<name>/seed_<s> "
                          "of a run that finished)")
-    with open(p) as f:
-        summary = json.load(f)
-    recs = []
+    summary = _read_json(p, lambda d: d["metrics"])
     rp = os.path.join(folder, "route_records.json")
-    if os.path.exists(rp):
-        with open(rp) as f:
-            recs = json.load(f)["_checkpoint"]["records"]
+    recs = _read_json(rp, lambda d: d["_checkpoint"]["records"])["_checkpoint"]["records"] if os.path.exists(rp) else []
     return {"metrics": summary["metrics"], "records": recs, "provenance": summary.get("provenance", {})}
+
+
+def _read_json(path: str, need) -> dict:
+    """The JSON in ``path``; exits with a line naming the file where it is no JSON or ``need(it)``
+    fails (a missing key)."""
+    try:
+        with open(path) as f:
+            d = json.load(f)
+        need(d)
+    except (ValueError, KeyError, TypeError) as e:
+        raise SystemExit(f"{path}: unreadable ({type(e).__name__}: {e}); remake the run with force=true")
+    return d
 
 
 def driven(record: dict) -> dict:
@@ -101,7 +111,8 @@ def routes_apart(a: list, b: list) -> list[int]:
     """The suite indices of the routes both record lists drove whose records differ (``driven``),
     in suite order: the routes that ``equal_records`` counts as not equal."""
     x, y = ({r["route_id"]: r for r in recs} for recs in (a, b))
-    return sorted(x[i]["index"] for i in set(x) & set(y) if driven(x[i]) != driven(y[i]))
+    apart = [x[i].get("index", i) for i in set(x) & set(y) if driven(x[i]) != driven(y[i])]
+    return sorted(apart, key=lambda v: (isinstance(v, str), v))   # records without an index: by route id
 
 
 def merge_runs(*folders: str) -> dict:
@@ -719,79 +730,147 @@ def _all(runs, pairs, metric):
     return res[k] + (pairs[k],)
 
 
-class _Block(list):
-    """The settings inside a config block that one run has and the other has not (``diff_runs``)."""
+#: provenance keys that describe the run's making, not its settings (``diff_runs`` shows the rest)
+_PROVENANCE_SHOWN_ELSEWHERE = ("git_sha", "config_hash", "command", "cpu", "checkpoint", "checkpoint_sha256", "wall_time_s",
+                               "reused_stages", "artifacts", "evaluation", "val_metrics", "bg_crash_ticks")
+
+
+def _digests(run: dict) -> dict:
+    """stage -> checkpoint digest (older runs that evaluated a given checkpoint kept its digest as a
+    bare string: the stage-2 checkpoint they drove, as later runs record it)."""
+    sha = run["provenance"].get("checkpoint_sha256") or {}
+    return {"stage2": sha} if isinstance(sha, str) else sha
+
+
+def _at(c: dict, path: str):
+    for part in path.split("."):
+        if not isinstance(c, dict) or part not in c:
+            return None
+        c = c[part]
+    return c
+
+
+def _settings(a: str, b: str) -> list[str]:
+    """``diff_runs``' lines on the two runs' settings: ``drif.run.saved_diff`` of their config.yaml,
+    a block (a head, an option group) that one run has and the other has not shown as one line
+    with all its settings."""
+    from drif.run import _flat, saved_diff
+    cfg = []
+    for label, d in (("A", a), ("B", b)):
+        p = os.path.join(d, "config.yaml")
+        if not os.path.exists(p):
+            return [f"- settings: not compared ({label} has no config.yaml)"]
+        try:
+            cfg.append(OmegaConf.to_container(OmegaConf.load(p), resolve=True))
+        except Exception as e:  # noqa: BLE001  (any unreadable YAML)
+            raise SystemExit(f"{p}: not a readable config ({type(e).__name__}); restore it from the run's commit")
+    try:
+        diff = saved_diff(*cfg)
+    except (KeyError, TypeError) as e:
+        return [f"- settings: not compared (a config.yaml lacks {e})"]
+    blocks, plain = {}, {}
+    for k, v in diff.items():
+        parts = k.split(".")
+        block = next((".".join(parts[:i]) for i in range(1, len(parts) + 1)
+                      if isinstance(_at(cfg[0], ".".join(parts[:i])), dict) != isinstance(_at(cfg[1], ".".join(parts[:i])), dict)), None)
+        if block is None:
+            plain[k] = v
+        else:
+            blocks.setdefault(block, None)
+    shown = dict(plain)
+    for block in blocks:
+        sides = []
+        for c in cfg:
+            v = _at(c, block)
+            sides.append(f"on ({', '.join(f'{kk}={vv}' for kk, vv in _flat(v).items())})" if isinstance(v, dict)
+                         else "off" if v is None else str(v))
+        shown[block] = tuple(sides)
+    n = len(shown)
+    out = [f"- settings: {n} key{' differs' if n == 1 else 's differ'}"]
+    out += [f"  - `{k}`: A {va}, B {vb}" for k, (va, vb) in sorted(shown.items())]
+    if any(c["agent"].get("kind") != "drif" for c in cfg if isinstance(c.get("agent"), dict)):
+        out.append("  (a rule-based agent: the data, model and training settings it never reads are left out)")
+    return out
 
 
 def diff_runs(a: str, b: str) -> str:
     """What differs between two finished run folders, as Markdown: their settings (``config.yaml``,
-    run-control keys left out), checkpoint bytes, CPU and kernels; how many routes both drove
-    alike and which not; A − B per metric paired per route; and A − B's DS per scenario type."""
-    from drif.run import saved_diff
+    run-control keys left out) and other recorded options, the commands that made them, checkpoint
+    bytes, the CPU and its kernels; how many routes both drove alike and which not; A − B per
+    metric paired over the routes both drove; and A − B's DS per scenario type."""
     runs = {"A": {0: load_run(a)}, "B": {0: load_run(b)}}
     x, y = runs["A"][0], runs["B"][0]
-    cfg = [OmegaConf.to_container(OmegaConf.load(os.path.join(d, "config.yaml")), resolve=True)
-           if os.path.exists(os.path.join(d, "config.yaml")) else None for d in (a, b)]
-    out = [f"- A: `{a}`", f"- B: `{b}`"]
-    if None in cfg:
-        out.append("- settings: not compared (a folder has no config.yaml)")
-    else:
-        diff = saved_diff(*cfg)
-        blocks = [k for k, v in diff.items() if None in v]   # a block (a head, an option) on in one run only
-
-        def inside(k):
-            return next((p for p in blocks if k.startswith(p + ".")), None)
-        shown = {}
-        for k, (va, vb) in diff.items():
-            p = inside(k)
-            if p is None:
-                shown.setdefault(k, [va, vb])
-                continue
-            side = 0 if diff[p][1] is None else 1           # the run that has the block
-            shown.setdefault(p, list(diff[p]))
-            if not isinstance(shown[p][side], _Block):
-                shown[p][side] = _Block()
-            shown[p][side].append(f"{k[len(p) + 1:]}={(va, vb)[side]}")
-        out.append(f"- settings: {len(shown)} key{' differs' if len(shown) == 1 else 's differ'}"
-                   + "".join(f"\n  - `{k}`: " + ", ".join(f"{lab} " + (f"on ({', '.join(v)})" if isinstance(v, _Block) else
-                                                                     "off" if v is None else str(v)) for lab, v in zip("AB", vals))
-                             for k, vals in shown.items()))
-    sha = [(r["provenance"].get("checkpoint_sha256") or {}) for r in (x, y)]
+    out = [f"- A: `{a}`", f"- B: `{b}`"] + _settings(a, b)
+    px, py = x["provenance"], y["provenance"]
+    other = [k for k in sorted(set(px) | set(py)) if k not in _PROVENANCE_SHOWN_ELSEWHERE and px.get(k) != py.get(k)]
+    out += [f"- recorded `{k}`: A {px.get(k, 'not recorded')}, B {py.get(k, 'not recorded')}" for k in other]
+    out += [f"- {label}'s command: `{r['provenance'].get('command', 'not recorded')}` (commit "
+            f"{str(r['provenance'].get('git_sha', 'not recorded'))[:8]})" for label, r in (("A", x), ("B", y))]
+    sha = [_digests(r) for r in (x, y)]
+    if not (sha[0] or sha[1]):
+        out.append("- checkpoints: no digests recorded (a rule-based agent, or a run from before they were)")
     for stage in sorted(set(sha[0]) | set(sha[1])):
         u, v = (s.get(stage) for s in sha)
         out.append(f"- {stage.replace('stage', 'stage ')} checkpoint: " + (f"the same bytes ({u[:16]})" if u == v else
-                                                f"A {(u or '—')[:16]}, B {(v or '—')[:16]}"))
-    for label, r in (("A", x), ("B", y)):
-        c = r["provenance"].get("cpu") or {}
+                   f"A {(u or 'none recorded')[:16]}, B {(v or 'none recorded')[:16]}"))
+    cpu = [r["provenance"].get("cpu") or {} for r in (x, y)]
+    for label, c in zip("AB", cpu):
         ids = c.get("cpuid") or {}
         out.append(f"- {label}'s machine: {c.get('model', 'not recorded')}"
-                   + (f", family {ids['cpu family']} model {ids['model']}" if "cpu family" in ids else "")
-                   + f", OpenBLAS {c.get('openblas') or 'not recorded'}; commit {str(r['provenance'].get('git_sha', '?'))[:8]}")
+                   + (f", family {ids['cpu family']} model {ids['model']}" if "cpu family" in ids else ""))
+    fa, fb = (_flat_any(c) for c in cpu)
+    apart = [k for k in sorted(set(fa) | set(fb)) if fa.get(k) != fb.get(k) and not k.startswith("cpuid.")]
+    out.append("- CPU features, kernels and numerical pins: " + ("the same as recorded" if not apart else "differ in " + "; ".join(
+        f"`{k}` A {fa.get(k, 'not recorded')}, B {fb.get(k, 'not recorded')}" for k in apart)))
     same, both = equal_records(x["records"], y["records"])
-    if not both:
-        out.append("- route records: no route in common (other suites), so nothing is paired")
-        return "\n".join(out)
-    apart = routes_apart(x["records"], y["records"])
-    shown = ", ".join(map(str, apart[:30])) + (f" (+{len(apart) - 30} more)" if len(apart) > 30 else "")
-    out.append(f"- route records: {same} of the {both} routes both drove are equal (less wall time)"
-               + (f"; otherwise (suite index): {shown}" if apart else ""))
-    out += ["", "| metric | A | B | A − B paired per route (95 % CI) |", "|---|---|---|---|"]
+    empty = [label for label, r in (("A", x), ("B", y)) if not r["records"]]
+    if empty:
+        out.append(f"- route records: {' and '.join(empty)} {'has' if len(empty) == 1 else 'have'} none (no route_records.json), so nothing is paired")
+    elif not both:
+        out.append("- route records: no route in common (the two runs drove other suites), so nothing is paired")
+    else:
+        apart = routes_apart(x["records"], y["records"])
+        shown = ", ".join(map(str, apart[:30])) + (f" (+{len(apart) - 30} more)" if len(apart) > 30 else "")
+        out.append(f"- route records: {same} of the {both} routes both drove are equal (less wall time)"
+                   + (f"; otherwise (suite index): {shown}" if apart else "")
+                   + (f"; A drove {len(x['records'])} routes, B {len(y['records'])}" if len(x["records"]) != both or len(y["records"]) != both else ""))
+    head = f"A − B paired over the {both} routes both drove (95 % CI)" if both else "A − B paired per route (no route in common)"
+    out += ["", f"| metric | A (its routes) | B (its routes) | {head} |", "|---|---|---|---|"]
     for m in ("DS", "SR", "CRoute", "Coll_per_km", "MA_mean", "Comfort"):
         va, vb = (r["metrics"].get(m) for r in (x, y))
         if va is None or vb is None:
             continue
-        res = paired(runs, "A", "B", m) if m in ROUTE_METRICS else None
-        cell = "— (not a mean over routes)" if res is None else f"{res[0]:+.2f} ± {res[1]:.2f}" + (" (fewer is +)" if m in LOWER_IS_BETTER else "")
+        res = paired(runs, "A", "B", m) if m in ROUTE_METRICS and both else None
+        sign = -1 if m in LOWER_IS_BETTER else 1        # paired() flips fewer-is-better metrics; show A − B as is
+        cell = "— (not a mean over routes)" if m not in ROUTE_METRICS else "—" if res is None else f"{sign * res[0]:+.2f} ± {res[1]:.2f}"
         out.append(f"| {m} | {va:.2f} | {vb:.2f} | {cell} |")
-    out.append("\nCRoute and Coll_per_km: fewer is better, so a positive difference means fewer for A.")
     by_id = {r["route_id"]: r for r in y["records"]}
     pairs = [(r, by_id[r["route_id"]]) for r in x["records"] if r["route_id"] in by_id]
-    out += ["", "| scenario | routes | driven otherwise | DS A − B |", "|---|---|---|---|"]
-    for s in sorted({p["scenario_name"] for p, _ in pairs if "scenario_name" in p}):
-        sel = [(p, q) for p, q in pairs if p.get("scenario_name") == s]
-        d = np.mean([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel])
-        out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} |")
+    if pairs:
+        out += ["", "| scenario | routes | driven otherwise | DS A − B (mean) |", "|---|---|---|---|"]
+        for s in sorted({str(p.get("scenario_name", "?")) for p, _ in pairs}):
+            sel = [(p, q) for p, q in pairs if str(p.get("scenario_name", "?")) == s]
+            d = np.mean([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel])
+            out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} |")
     return "\n".join(out)
+
+
+def _flat_any(d, prefix=""):
+    """A nested dict flattened to dotted keys (lists kept as values; a string holding a dict's repr,
+    as older runs kept ``cpu.env``, read back as that dict)."""
+    out = {}
+    for k, v in (d or {}).items():
+        if isinstance(v, str) and v.startswith("{"):
+            try:
+                import ast
+                v = ast.literal_eval(v)
+            except (ValueError, SyntaxError):
+                pass
+        if isinstance(v, dict):
+            out.update(_flat_any(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
 
 
 def main(argv=None):

@@ -7,6 +7,7 @@ skipped unless ``force=true``, so re-issuing a crashed sweep resumes it.
 """
 from __future__ import annotations
 
+import copy
 import ctypes
 import hashlib
 import json
@@ -118,8 +119,9 @@ RUN_CONTROL = ("force", "progress", "bench.workers", "paths")
 
 def _results_relevant(c: dict, drop) -> dict:
     """``c`` (a resolved config as a plain dict) without ``drop`` and the absent optional blocks; for a
-    rule-based agent also without the data, model and training settings it never reads."""
-    c = without_absent(c)
+    rule-based agent also without the data, model and training settings it never reads. ``c``
+    itself is left as it was."""
+    c = without_absent(copy.deepcopy(c))
     if c["agent"]["kind"] != "drif":
         drop = tuple(drop) + RULE_BASED_IGNORES
     for key in drop:
@@ -169,8 +171,11 @@ def config_diff(saved: dict, cfg: DictConfig) -> dict:
 
 def saved_diff(a: dict, b: dict) -> dict:
     """``config_diff`` of two resolved configs as plain dicts (two runs' ``config.yaml``):
-    ``key -> (a's value, b's value)``, the run-control keys and ``name`` left out."""
+    ``key -> (a's value, b's value)``, the run-control keys and ``name`` left out; where either
+    agent is rule-based, also the settings a rule-based agent never reads, on both sides."""
     drop = RUN_CONTROL + ("name",)
+    if any(c["agent"]["kind"] != "drif" for c in (a, b)):
+        drop += RULE_BASED_IGNORES
     a, b = (_flat(_results_relevant(c, drop)) for c in (a, b))
     return {k: (_shown(a, k), _shown(b, k)) for k in _differing(a, b)}
 
