@@ -413,6 +413,8 @@ def test_diff_runs_on_committed_pairs_and_bad_folders(tmp_path):
     assert "- settings: 1 key differs\n  - `agent.kind`: A expert, B drif\n  (a rule-based agent" in text
     wide = diff_runs(there("wide_heads_recipe", "runs", "tfpp", "seed_0"), there("wide_heads_recipe", "runs", "drif", "seed_0"))
     assert "`model.heads.static`: A off, B on (classes=5, hidden=32)" in wide
+    older = diff_runs(there("paper_recipe", "runs", "tfpp", "seed_0"), there("paper_recipe", "runs", "drif", "seed_0"))
+    assert "`model.heads.static`: A off, B on (classes=5, hidden=32)" in older     # a config from before `hidden`
     old = diff_runs(there("hit_vehicles", "runs", "drif_drive_on", "seed_0"), there("more_routes", "runs", "drif", "seed_0"))
     assert "stage 2 checkpoint: the same bytes (296df68ee406832e)" in old and "recorded `rule`: A drive_on" in old
     cpu = diff_runs(there("sweep_from_nothing", "runs", "drif", "seed_0"), there("runs", "drif", "seed_0"))
@@ -421,6 +423,12 @@ def test_diff_runs_on_committed_pairs_and_bad_folders(tmp_path):
     shutil.copytree(there("runs", "drif", "seed_0"), bad, ignore=shutil.ignore_patterns("checkpoints"))
     (bad / "route_records.json").write_text('{"x": 1}')
     with pytest.raises(SystemExit, match=r"route_records.json: unreadable \(KeyError"):
+        diff_runs(str(bad), there("runs", "drif", "seed_0"))
+    (bad / "route_records.json").write_text('{"_checkpoint": {"records": [{"scores": {}}]}}')    # no route_id
+    with pytest.raises(SystemExit, match=r"route_records.json: unreadable \(TypeError: records must be"):
+        diff_runs(str(bad), there("runs", "drif", "seed_0"))
+    (bad / "run.json").write_text('{"metrics": null}')
+    with pytest.raises(SystemExit, match=r"run.json: unreadable \(TypeError: metrics and provenance must be objects"):
         diff_runs(str(bad), there("runs", "drif", "seed_0"))
     (bad / "run.json").write_text("{")
     with pytest.raises(SystemExit, match=r"bad/run.json: unreadable \(JSONDecodeError"):

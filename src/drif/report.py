@@ -75,10 +75,24 @@ def load_run(folder: str) -> dict:
     if not os.path.exists(p):
         raise SystemExit(f"{folder}: no run.json, so not a finished run folder (pass <results>/runs/<name>/seed_<s> "
                          "of a run that finished)")
-    summary = _read_json(p, lambda d: d["metrics"])
+    summary = _read_json(p, _summary_shape)
     rp = os.path.join(folder, "route_records.json")
-    recs = _read_json(rp, lambda d: d["_checkpoint"]["records"])["_checkpoint"]["records"] if os.path.exists(rp) else []
-    return {"metrics": summary["metrics"], "records": recs, "provenance": summary.get("provenance", {})}
+    recs = _read_json(rp, _records_shape)["_checkpoint"]["records"] if os.path.exists(rp) else []
+    return {"metrics": summary["metrics"], "records": recs, "provenance": summary.get("provenance") or {}}
+
+
+def _summary_shape(d):
+    if not isinstance(d["metrics"], dict) or not isinstance(d.get("provenance") or {}, dict):
+        raise TypeError("metrics and provenance must be objects")
+    if not all(isinstance(v, (int, float)) or v is None for v in d["metrics"].values() if not isinstance(v, dict)):
+        raise TypeError("a metric is not a number")
+
+
+def _records_shape(d):
+    recs = d["_checkpoint"]["records"]
+    if not isinstance(recs, list) or not all(isinstance(r, dict) and "route_id" in r and isinstance(r.get("scores"), dict)
+                                             for r in recs):
+        raise TypeError("records must be a list of route records with route_id and scores")
 
 
 def _read_json(path: str, need) -> dict:
@@ -88,7 +102,7 @@ def _read_json(path: str, need) -> dict:
         with open(path) as f:
             d = json.load(f)
         need(d)
-    except (ValueError, KeyError, TypeError) as e:
+    except (OSError, ValueError, KeyError, TypeError) as e:
         raise SystemExit(f"{path}: unreadable ({type(e).__name__}: {e}); remake the run with force=true")
     return d
 
@@ -761,9 +775,12 @@ def _settings(a: str, b: str) -> list[str]:
         if not os.path.exists(p):
             return [f"- settings: not compared ({label} has no config.yaml)"]
         try:
-            cfg.append(OmegaConf.to_container(OmegaConf.load(p), resolve=True))
+            c = OmegaConf.to_container(OmegaConf.load(p), resolve=True)
         except Exception as e:  # noqa: BLE001  (any unreadable YAML)
             raise SystemExit(f"{p}: not a readable config ({type(e).__name__}); restore it from the run's commit")
+        if not isinstance(c, dict) or not isinstance(c.get("agent"), dict) or "kind" not in c["agent"]:
+            return [f"- settings: not compared ({label}'s config.yaml has no agent.kind)"]
+        cfg.append(c)
     try:
         diff = saved_diff(*cfg)
     except (KeyError, TypeError) as e:
@@ -777,19 +794,24 @@ def _settings(a: str, b: str) -> list[str]:
             plain[k] = v
         else:
             blocks.setdefault(block, None)
+    from drif.config import ABSENT_AT
     shown = dict(plain)
     for block in blocks:
         sides = []
         for c in cfg:
             v = _at(c, block)
-            sides.append(f"on ({', '.join(f'{kk}={vv}' for kk, vv in _flat(v).items())})" if isinstance(v, dict)
+            if isinstance(v, dict):     # with the settings an older config leaves out at their "as before" value
+                v = {**_flat(v), **{k[len(block) + 1:]: d for k, d in ABSENT_AT.items()
+                                    if k.startswith(block + ".") and d is not None and k[len(block) + 1:] not in _flat(v)}}
+            sides.append(f"on ({', '.join(f'{kk}={vv}' for kk, vv in v.items())})" if isinstance(v, dict)
                          else "off" if v is None else str(v))
         shown[block] = tuple(sides)
     n = len(shown)
     out = [f"- settings: {n} key{' differs' if n == 1 else 's differ'}"]
     out += [f"  - `{k}`: A {va}, B {vb}" for k, (va, vb) in sorted(shown.items())]
-    if any(c["agent"].get("kind") != "drif" for c in cfg if isinstance(c.get("agent"), dict)):
-        out.append("  (a rule-based agent: the data, model and training settings it never reads are left out)")
+    if any(c["agent"]["kind"] != "drif" for c in cfg):
+        out.append("  (a rule-based agent: the data, model and training settings it never reads are left out, as its "
+                   "config hash leaves them; agent options are shown)")
     return out
 
 
@@ -804,28 +826,41 @@ def diff_runs(a: str, b: str) -> str:
     px, py = x["provenance"], y["provenance"]
     other = [k for k in sorted(set(px) | set(py)) if k not in _PROVENANCE_SHOWN_ELSEWHERE and px.get(k) != py.get(k)]
     out += [f"- recorded `{k}`: A {px.get(k, 'not recorded')}, B {py.get(k, 'not recorded')}" for k in other]
-    out += [f"- {label}'s command: `{r['provenance'].get('command', 'not recorded')}` (commit "
-            f"{str(r['provenance'].get('git_sha', 'not recorded'))[:8]})" for label, r in (("A", x), ("B", y))]
+    for label, r in (("A", x), ("B", y)):
+        sha_ = r["provenance"].get("git_sha")
+        out.append(f"- {label}'s command: `{r['provenance'].get('command', 'not recorded')}` (commit "
+                   f"{str(sha_)[:8] if sha_ else 'not recorded'})"
+                   + (f"; it evaluated `{r['provenance']['checkpoint']}`" if r["provenance"].get("checkpoint") else ""))
     sha = [_digests(r) for r in (x, y)]
     if not (sha[0] or sha[1]):
         out.append("- checkpoints: no digests recorded (a rule-based agent, or a run from before they were)")
     for stage in sorted(set(sha[0]) | set(sha[1])):
         u, v = (s.get(stage) for s in sha)
-        out.append(f"- {stage.replace('stage', 'stage ')} checkpoint: " + (f"the same bytes ({u[:16]})" if u == v else
-                   f"A {(u or 'none recorded')[:16]}, B {(v or 'none recorded')[:16]}"))
-    cpu = [r["provenance"].get("cpu") or {} for r in (x, y)]
+        out.append(f"- {stage.replace('stage', 'stage ')} checkpoint: " + (f"the same bytes ({str(u)[:16]})" if u == v and u else
+                   f"A {str(u or 'none recorded')[:16]}, B {str(v or 'none recorded')[:16]}"))
+    cpu = [c if isinstance(c, dict) else {} for c in (r["provenance"].get("cpu") for r in (x, y))]
     for label, c in zip("AB", cpu):
         ids = c.get("cpuid") or {}
         out.append(f"- {label}'s machine: {c.get('model', 'not recorded')}"
                    + (f", family {ids['cpu family']} model {ids['model']}" if "cpu family" in ids else ""))
-    fa, fb = (_flat_any(c) for c in cpu)
-    apart = [k for k in sorted(set(fa) | set(fb)) if fa.get(k) != fb.get(k) and not k.startswith("cpuid.")]
-    out.append("- CPU features, kernels and numerical pins: " + ("the same as recorded" if not apart else "differ in " + "; ".join(
-        f"`{k}` A {fa.get(k, 'not recorded')}, B {fb.get(k, 'not recorded')}" for k in apart)))
+    if not (cpu[0] and cpu[1]):
+        out.append("- CPU features, kernels and numerical pins: not compared (" + " and ".join(
+            label for label, c in zip("AB", cpu) if not c) + " recorded none)")
+    else:
+        fa, fb = ({("env." + k[5:] if k.startswith("pins.") else k): v for k, v in _flat_any(c).items()} for c in cpu)
+        def same(k):                # an environment variable unset or not recorded: the same (older runs kept fewer)
+            u, v = fa.get(k, "?"), fb.get(k, "?")
+            return u == v or (k.startswith("env.") and {u, v} <= {None, "?"})
+        apart = [k for k in sorted(set(fa) | set(fb)) if not same(k) and not k.startswith("cpuid.") and k not in ("model", "machine")]
+
+        def val(f, k):
+            return "not recorded" if k not in f else "unset" if f[k] is None else f[k]
+        out.append("- CPU features, kernels and numerical pins: " + ("the same as recorded" if not apart else "differ in " + "; ".join(
+            f"`{k}` A {val(fa, k)}, B {val(fb, k)}" for k in apart)))
     same, both = equal_records(x["records"], y["records"])
     empty = [label for label, r in (("A", x), ("B", y)) if not r["records"]]
     if empty:
-        out.append(f"- route records: {' and '.join(empty)} {'has' if len(empty) == 1 else 'have'} none (no route_records.json), so nothing is paired")
+        out.append(f"- route records: {' and '.join(empty)} {'has' if len(empty) == 1 else 'have'} none, so nothing is paired")
     elif not both:
         out.append("- route records: no route in common (the two runs drove other suites), so nothing is paired")
     else:
@@ -834,11 +869,12 @@ def diff_runs(a: str, b: str) -> str:
         out.append(f"- route records: {same} of the {both} routes both drove are equal (less wall time)"
                    + (f"; otherwise (suite index): {shown}" if apart else "")
                    + (f"; A drove {len(x['records'])} routes, B {len(y['records'])}" if len(x["records"]) != both or len(y["records"]) != both else ""))
-    head = f"A − B paired over the {both} routes both drove (95 % CI)" if both else "A − B paired per route (no route in common)"
+    head = (f"A − B paired over the {both} routes both drove (95 % CI)" if both else
+            "A − B paired per route (nothing to pair)")
     out += ["", f"| metric | A (its routes) | B (its routes) | {head} |", "|---|---|---|---|"]
     for m in ("DS", "SR", "CRoute", "Coll_per_km", "MA_mean", "Comfort"):
         va, vb = (r["metrics"].get(m) for r in (x, y))
-        if va is None or vb is None:
+        if not (isinstance(va, (int, float)) and isinstance(vb, (int, float))):
             continue
         res = paired(runs, "A", "B", m) if m in ROUTE_METRICS and both else None
         sign = -1 if m in LOWER_IS_BETTER else 1        # paired() flips fewer-is-better metrics; show A − B as is
