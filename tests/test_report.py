@@ -371,7 +371,7 @@ def test_diff_runs_names_settings_bytes_routes_and_paired_differences(tmp_path):
     assert f"stage 2 checkpoint: A {'aa' * 8}, B {'bb' * 8}" in text
     assert "2 of the 4 routes both drove are equal (less wall time); otherwise (suite index): 1, 3" in text
     assert "| DS | 80.00 | 72.50 | +7.50 ±" in text
-    assert "| CutIn | 2 | 0 | +0.00 |" in text and "| HardBrake | 2 | 2 | +15.00 |" in text
+    assert "| CutIn | 2 | 0 | +0.00 ± 0.00 |" in text and "| HardBrake | 2 | 2 | +15.00 ± 9.80 |" in text
     same = diff_runs(a, a)
     assert "- settings: 0 keys differ" in same and "the same bytes" in same and "4 of the 4 routes" in same
     with pytest.raises(SystemExit, match=r"nothing: no such folder"):

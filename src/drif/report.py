@@ -883,11 +883,11 @@ def diff_runs(a: str, b: str) -> str:
     by_id = {r["route_id"]: r for r in y["records"]}
     pairs = [(r, by_id[r["route_id"]]) for r in x["records"] if r["route_id"] in by_id]
     if pairs:
-        out += ["", "| scenario | routes | driven otherwise | DS A − B (mean) |", "|---|---|---|---|"]
+        out += ["", "| scenario | routes | driven otherwise | DS A − B paired (95 % CI) |", "|---|---|---|---|"]
         for s in sorted({str(p.get("scenario_name", "?")) for p, _ in pairs}):
             sel = [(p, q) for p, q in pairs if str(p.get("scenario_name", "?")) == s]
-            d = np.mean([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel])
-            out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} |")
+            d, ci, _, _ = paired_stats([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel], [])
+            out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} ± {ci:.2f} |")
     return "\n".join(out)
 
 
