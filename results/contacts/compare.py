@@ -124,7 +124,8 @@ def losses_table(here: dict, base: dict, names: tuple, seeds: tuple = (0, 1, 2),
     """Where the rule's DS losses fall, over ``seeds`` pooled: the ``top`` scenario types with
     the largest loss over all ``names`` together, and per row the share of its loss in them, its
     route runs that gained a first collision in them, and its worst type at each seed."""
-    split = {n: [p for s in seeds for p in pairs(here[n][s], base[n][s])] for n in names}
+    by_seed = {n: {s: pairs(here[n][s], base[n][s]) for s in seeds} for n in names}
+    split = {n: [p for s in seeds for p in by_seed[n][s]] for n in names}
 
     def loss(p):  # DS shove − overlap summed per scenario type
         out = {}
@@ -144,7 +145,7 @@ def losses_table(here: dict, base: dict, names: tuple, seeds: tuple = (0, 1, 2),
              + ", ".join(map(str, seeds)) + " |", "|---|---|---|---|"]
     for n, p in split.items():
         own = loss(p)
-        at = [min(sel, key=lambda t: ds_change(t[1]))[0] for sel in (by_scenario(pairs(here[n][s], base[n][s]))[:-1] for s in seeds)]
+        at = [min(by_scenario(by_seed[n][s])[:-1], key=lambda t: ds_change(t[1]))[0] for s in seeds]
         lines.append(f"| `{n}` | {sum(own.get(k, 0.0) for k in worst) / sum(own.values()):.0%} | "
                      f"{gained([q for q in p if q[0]['scenario_name'] in worst])} / {gained(p)} | " + ", ".join(f"`{t}`" for t in at) + " |")
     return "\n".join(lines + ["", "Worst type: the one with the largest DS loss at that seed (ties: the first by name)."])

@@ -106,8 +106,8 @@ def expert_line() -> str | None:
     if stop is None or on is None:
         return None
 
-    changed, both = equal_records(on["records"], stop["records"])
-    changed = both - changed
+    same, both = equal_records(on["records"], stop["records"])
+    changed = both - same
     return (f"- the expert (`../runs/expert/seed_0`, the same suite): DS {stop['metrics']['DS']:.2f} under the benchmark's "
             f"rule, {on['metrics']['DS']:.2f} with hit vehicles driving on (SR {stop['metrics']['SR']:.2f}, "
             f"{on['metrics']['SR']:.2f}; CRoute {stop['metrics']['CRoute']:.2f}, {on['metrics']['CRoute']:.2f}); "

@@ -744,8 +744,9 @@ def _all(runs, pairs, metric):
     return res[k] + (pairs[k],)
 
 
-#: provenance keys that describe the run's making, not its settings (``diff_runs`` shows the rest)
-_PROVENANCE_SHOWN_ELSEWHERE = ("git_sha", "config_hash", "command", "cpu", "checkpoint", "checkpoint_sha256", "wall_time_s",
+#: provenance keys that describe the run's making or outcome, not its options (``diff_runs`` lists
+#: the other keys that differ; a few of these it shows in lines of their own)
+_PROVENANCE_NOT_OPTIONS = ("git_sha", "config_hash", "command", "cpu", "checkpoint", "checkpoint_sha256", "wall_time_s",
                                "reused_stages", "artifacts", "evaluation", "val_metrics", "bg_crash_ticks")
 
 
@@ -801,8 +802,9 @@ def _settings(a: str, b: str) -> list[str]:
         for c in cfg:
             v = _at(c, block)
             if isinstance(v, dict):     # with the settings an older config leaves out at their "as before" value
-                v = {**_flat(v), **{k[len(block) + 1:]: d for k, d in ABSENT_AT.items()
-                                    if k.startswith(block + ".") and d is not None and k[len(block) + 1:] not in _flat(v)}}
+                v = _flat(v)
+                v.update({k[len(block) + 1:]: d for k, d in ABSENT_AT.items()
+                          if k.startswith(block + ".") and d is not None and k[len(block) + 1:] not in v})
             sides.append(f"on ({', '.join(f'{kk}={vv}' for kk, vv in v.items())})" if isinstance(v, dict)
                          else "off" if v is None else str(v))
         shown[block] = tuple(sides)
@@ -820,11 +822,12 @@ def diff_runs(a: str, b: str) -> str:
     run-control keys left out) and other recorded options, the commands that made them, checkpoint
     bytes, the CPU and its kernels; how many routes both drove alike and which not; A − B per
     metric paired over the routes both drove; and A − B's DS per scenario type."""
+    from drif.run import _flat
     runs = {"A": {0: load_run(a)}, "B": {0: load_run(b)}}
     x, y = runs["A"][0], runs["B"][0]
     out = [f"- A: `{a}`", f"- B: `{b}`"] + _settings(a, b)
     px, py = x["provenance"], y["provenance"]
-    other = [k for k in sorted(set(px) | set(py)) if k not in _PROVENANCE_SHOWN_ELSEWHERE and px.get(k) != py.get(k)]
+    other = [k for k in sorted(set(px) | set(py)) if k not in _PROVENANCE_NOT_OPTIONS and px.get(k) != py.get(k)]
     out += [f"- recorded `{k}`: A {px.get(k, 'not recorded')}, B {py.get(k, 'not recorded')}" for k in other]
     for label, r in (("A", x), ("B", y)):
         sha_ = r["provenance"].get("git_sha")
@@ -847,7 +850,7 @@ def diff_runs(a: str, b: str) -> str:
         out.append("- CPU features, kernels and numerical pins: not compared (" + " and ".join(
             label for label, c in zip("AB", cpu) if not c) + " recorded none)")
     else:
-        fa, fb = ({("env." + k[5:] if k.startswith("pins.") else k): v for k, v in _flat_any(c).items()} for c in cpu)
+        fa, fb = ({("env." + k[5:] if k.startswith("pins.") else k): v for k, v in _flat(c).items()} for c in cpu)
         def same(k):                # an environment variable unset or not recorded: the same (older runs kept fewer)
             u, v = fa.get(k, "?"), fb.get(k, "?")
             return u == v or (k.startswith("env.") and {u, v} <= {None, "?"})
@@ -889,24 +892,6 @@ def diff_runs(a: str, b: str) -> str:
             d, ci, _, _ = paired_stats([p["scores"]["score_composed"] - q["scores"]["score_composed"] for p, q in sel], [])
             out.append(f"| {s} | {len(sel)} | {sum(driven(p) != driven(q) for p, q in sel)} | {d:+.2f} ± {ci:.2f} |")
     return "\n".join(out)
-
-
-def _flat_any(d, prefix=""):
-    """A nested dict flattened to dotted keys (lists kept as values; a string holding a dict's repr,
-    as older runs kept ``cpu.env``, read back as that dict)."""
-    out = {}
-    for k, v in (d or {}).items():
-        if isinstance(v, str) and v.startswith("{"):
-            try:
-                import ast
-                v = ast.literal_eval(v)
-            except (ValueError, SyntaxError):
-                pass
-        if isinstance(v, dict):
-            out.update(_flat_any(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def main(argv=None):
