@@ -10,6 +10,7 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ConfigKeyError, ValidationError
 
+from drif.report import stage2_digest
 from drif.run import CONF_DIR, ConfigError, agent_factory, validate
 
 ABLATIONS = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(CONF_DIR, "ablation", "*.yaml")))
@@ -137,15 +138,10 @@ def test_the_remade_cpu_type_runs_are_the_committed_command():
 
 
 def _run(folder: str) -> tuple:
-    """A run folder's run.json and its route records less their wall time (``drif.report.driven``)."""
-    from drif.report import driven
-    with open(os.path.join(folder, "run.json")) as f, open(os.path.join(folder, "route_records.json")) as g:
-        return json.load(f), [driven(r) for r in json.load(g)["_checkpoint"]["records"]]
-
-
-def _stage2(summary: dict):
-    """The stage-2 checkpoint digest a run.json records (None for the rule agents)."""
-    return (summary["provenance"].get("checkpoint_sha256") or {}).get("stage2")
+    """A run folder (``drif.report.load_run``) and its route records less their wall time (``drif.report.driven``)."""
+    from drif.report import driven, load_run
+    run = load_run(folder)
+    return run, [driven(r) for r in run["records"]]
 
 
 CONTACT_RUNS = _saved_configs(os.path.join("contacts", "runs"))
@@ -176,7 +172,7 @@ def test_the_contacts_runs_are_the_f25m1_agents_with_shoves_counted():
         overlap = ("contacts", "overlap") if seed != "0" and name not in later_names else ("cpu_type", "epyc_f25m1")
         with open(os.path.join(os.path.dirname(saved), "run.json")) as f, \
                 open(os.path.join(ROOT, "results", *overlap, "runs", name, f"seed_{seed}", "run.json")) as g:
-            sha = [_stage2(json.load(h)) for h in (f, g)]
+            sha = [stage2_digest(json.load(h)) for h in (f, g)]
         assert sha[0] == sha[1] and (sha[0] is None) == name.startswith(("expert", "sanity")), saved
 
 
@@ -234,7 +230,7 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
         summary, records = _run(os.path.dirname(saved))
         against = (("more_seeds/runs" if int(seed) >= 3 else "runs") if "skylakex" in setting else haswell[name])
         other, other_records = _run(os.path.join(ROOT, "results", against, name, f"seed_{seed}"))
-        assert _stage2(summary) == _stage2(other) and records == other_records, (saved, against)
+        assert stage2_digest(summary) == stage2_digest(other) and records == other_records, (saved, against)
 
 
 #: results/<folder>/ -> the override its README's commands add to a row and the seeds they made

@@ -30,7 +30,8 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 import numpy as np  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
-from drif.report import driven, equal_records, load_runs, paired_cells, paired_stats, route_differences, write_blocks  # noqa: E402
+from drif.report import (driven, equal_records, load_runs, paired_cells, paired_stats, route_differences,  # noqa: E402
+                         stage2_digest as stage2, write_blocks)
 
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
 #: the overlap runs made on another machine type under the OpenBLAS pin (the ablation rows at seeds 1 and 2)
@@ -190,11 +191,6 @@ def cpu(run: dict) -> str:
     c = run["provenance"]["cpu"]
     ids = c.get("cpuid") or {}
     return f"{c['model']} fam. {ids.get('cpu family', '?')} m. {ids.get('model', '?')}, {c.get('openblas') or 'not recorded'}"
-
-
-def stage2(run: dict):
-    """The sha256 prefix of the stage-2 checkpoint a run drove (None for the rule agents)."""
-    return (run["provenance"].get("checkpoint_sha256") or {}).get("stage2")
 
 
 def with_pinned(base: dict, pinned: dict) -> tuple:

@@ -28,7 +28,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import equal_records, load_runs, paired_cells, write_blocks  # noqa: E402
+from drif.report import equal_records, load_runs, paired_cells, stage2_digest, write_blocks  # noqa: E402
 
 PRE, CUR, XEON = "drif (EPYC, before f6a1bb3)", "drif (EPYC, current)", "drif (Xeon)"
 
@@ -121,10 +121,10 @@ def f25m1_table() -> str:
     earlier = {folder: load_runs(os.path.join(HERE, "..", os.path.dirname(folder))) for folder, _ in EARLIER}
     for name in sorted(here):
         for seed, x in sorted(here[name].items()):
-            mine = (x["provenance"]["checkpoint_sha256"] or {}).get("stage2")
+            mine = stage2_digest(x)
             for folder, cpu in EARLIER:
                 e = earlier[folder].get(name, {}).get(seed)
-                if e is None or (e["provenance"].get("checkpoint_sha256") or {}).get("stage2") != mine:
+                if e is None or stage2_digest(e) != mine:
                     continue
                 lines.append(f"| `{name}` | {seed} | `../{folder}/` | {cpu} | {e['provenance']['git_sha'][:7]} | "
                              f"{same_records(x['records'], e['records'])} | {x['metrics']['DS']:.2f} / {e['metrics']['DS']:.2f} |")

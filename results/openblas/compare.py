@@ -17,7 +17,7 @@ ROOT = os.path.join(HERE, "..", "..")
 sys.path[:0] = [os.path.join(ROOT, "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import equal_records, load_runs, routes_apart, write_blocks  # noqa: E402
+from drif.report import equal_records, load_runs, routes_apart, stage2_digest, write_blocks  # noqa: E402
 
 SETTINGS = ("haswell", "skylakex", "pinned", "pinned_skylakex")
 #: what the runs made before the pin had in OPENBLAS_CORETYPE (they did not record it)
@@ -43,14 +43,14 @@ def table() -> str:
         here = load_runs(os.path.join(HERE, setting))
         for name in sorted(here):
             for seed, x in sorted(here[name].items()):
-                mine = (x["provenance"].get("checkpoint_sha256") or {}).get("stage2")
+                mine = stage2_digest(x)
                 cpu_here = x["provenance"]["cpu"]
                 core = cpu_here.get("openblas") or BEFORE_PIN[setting]
                 if "OPENBLAS_CORETYPE" in cpu_here["env"]:
                     core += f" (`OPENBLAS_CORETYPE={cpu_here['env']['OPENBLAS_CORETYPE'] or ''}`)"
                 for folder, cpu in EARLIER:
                     e = earlier[folder].get(name, {}).get(seed)
-                    if e is None or (e["provenance"].get("checkpoint_sha256") or {}).get("stage2") != mine:
+                    if e is None or stage2_digest(e) != mine:
                         continue
                     same, off = differing(x["records"], e["records"])
                     lines.append(f"| `{setting}` | `{name}` | {seed} | {core} | `../{folder}/` | {cpu} | {same} | {off} | "

@@ -757,6 +757,12 @@ def _digests(run: dict) -> dict:
     return {"stage2": sha} if isinstance(sha, str) else sha
 
 
+def stage2_digest(run: dict):
+    """The sha256 prefix of the stage-2 checkpoint a run (``load_run``'s, or its run.json) drove;
+    None for a rule agent: for the results folders' scripts that pair runs of the same weights."""
+    return _digests(run).get("stage2")
+
+
 def _at(c: dict, path: str):
     for part in path.split("."):
         if not isinstance(c, dict) or part not in c:
