@@ -11,7 +11,7 @@ Three tables, and a fourth where runs here were made with another recipe than th
 - each run against the committed run of the same variant and seed in ``--committed``'s ``runs/`` (default
   ``../wide_heads_recipe/runs/``, the 32-channel runs the default's tables held until 2026-12-20): the config
   hash, the checkpoint bytes (where both recorded them), the 220 route records (without their
-  wall times) and DS. The committed runs were made at several commits on two CPU types (their
+  wall times: identical, or how many routes are driven otherwise, named where at most 10) and DS. The committed runs were made at several commits on two CPU types (their
   ``provenance``), so where a record differs this says which commit and CPU made the committed one;
 - for each learned variant whose runs here hash apart from the committed ones (another recipe,
   e.g. the narrow heads of ``../sweep_narrow_heads/``): DS, SR and CRoute here minus committed,
@@ -26,7 +26,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import RULE_ROWS, driven, load_runs, paired_cells, sweep_projection, wall_times, write_blocks  # noqa: E402
+from drif.report import (RULE_ROWS, driven, load_runs, paired_cells, routes_apart, sweep_projection, wall_times,  # noqa: E402
+                         write_blocks)
 from drive import jobs as sweep_runs  # noqa: E402  (this folder's driver: the sweep's runs, in its order)
 
 COMMITTED = os.path.join(HERE, "..", "wide_heads_recipe")
@@ -53,6 +54,19 @@ def process_table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def records_cell(a: list, b: list) -> str:
+    """``identical``, or how many of the routes both drove are driven otherwise (``drif.report.routes_apart``),
+    naming them where they are few: whether a pair differs by a few routes (the CPU's kernels) or by all."""
+    if list(map(driven, a)) == list(map(driven, b)):
+        return "identical"
+    apart = routes_apart(a, b)
+    if len(a) != len(b) or not apart:
+        return "differ"
+    if len(apart) == len(a):
+        return f"all {len(a)} apart"
+    return f"{len(apart)} apart" + (f" ({', '.join(map(str, apart))})" if len(apart) <= 10 else "")
+
+
 def compare_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
     out = [f"**Against the committed run** (`{where}<name>/seed_<s>`)", "",
            "| run | seed | committed at | committed on | config hash | checkpoints | route records | DS here | DS committed |",
@@ -67,7 +81,7 @@ def compare_table(runs: dict, committed: dict, where: str = "../runs/") -> str:
             pa, pb = a["provenance"], b["provenance"]
             ca, cb = pa.get("checkpoint_sha256"), pb.get("checkpoint_sha256")
             ck = "--" if name in RULE_ROWS else ("equal" if ca == cb else "differ") if (ca and cb) else "not recorded there"
-            rec = "identical" if list(map(driven, a["records"])) == list(map(driven, b["records"])) else "differ"
+            rec = records_cell(a["records"], b["records"])
             same += rec == "identical"
             out.append(f"| `{name}` | {seed} | {(pb.get('git_sha') or '?')[:7]} | {pb['cpu'].get('model', '?')} | "
                        f"{'equal' if pa['config_hash'] == pb['config_hash'] else 'differ'} | {ck} | {rec} | "
