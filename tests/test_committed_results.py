@@ -33,6 +33,7 @@ SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_t
                              "path_recipe/status.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
                              "sweep_narrow_heads/by_scenario.py")]
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads", "--runs", "results"]))
+SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned", "--committed", "results"]))
 #: runs a results script with drif.report.write_block redirected to copies of the READMEs it
 #: writes (``<n>.md`` in the copies folder, and ``copies.json``: each copy -> its README's path)
 RUNNER = """
