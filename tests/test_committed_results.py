@@ -1,7 +1,7 @@
 """The committed tables and README blocks are what the code writes from the committed run folders.
 
 No simulation and no training: ``python -m drif.report`` (README's tables block and
-``results/tables/``, and the four recipe folders' own tables) and every ``results/*/*.py`` that
+``results/tables/``, and the five archived or recipe folders' own tables) and every ``results/*/*.py`` that
 writes README blocks (``SCRIPTS``) are run again, each writing into copies, and the
 copies must equal the committed files (a script that skips a block for want of its runs leaves
 that block unchecked). A change to the report code, a compare script or a run
@@ -23,7 +23,7 @@ from drif.report import report
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results")
 #: the results folders whose own tables ``python -m drif.report --results results/<f> --readme ''`` writes
-RECIPE_FOLDERS = ("blind_recipe", "paper_recipe", "sweep_from_nothing", "wide_heads_recipe")
+RECIPE_FOLDERS = ("blind_recipe", "paper_recipe", "sweep_from_nothing", "sweep_narrow_heads", "wide_heads_recipe")
 #: every results script that writes README blocks (each through drif.report.write_blocks, ema's
 #: through lr_schedule's main), with its invocations; results/recovery/compare.py only prints
 SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_type/compare.py", "ema/compare.py",
@@ -32,8 +32,9 @@ SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_t
                              "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py",
                              "path_recipe/status.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
                              "sweep_narrow_heads/by_scenario.py")]
-SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads", "--runs", "results"]))
-SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned", "--committed", "results"]))
+SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads"]))
+SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned", "--runs", "results",
+                                                 "--committed", "results/sweep_narrow_heads"]))
 #: runs a results script with drif.report.write_block redirected to copies of the READMEs it
 #: writes (``<n>.md`` in the copies folder, and ``copies.json``: each copy -> its README's path)
 RUNNER = """

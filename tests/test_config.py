@@ -25,7 +25,7 @@ BEFORE_PATH = ("path=none", "data.waypoint_dt=0.5", "dense_heads=wide")
 #: 32-channel static and risk heads
 PATH_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=wide")
 #: The default recipe: that one with 16-channel static and risk heads (results/runs/, made by the
-#: measured sweep of results/sweep_narrow_heads/).
+#: pinned remake of results/sweep_pinned/, and results/sweep_narrow_heads/runs/, the sweep it replaced).
 #: Spelled out, it composes what the default composes.
 DEFAULT_RECIPE = ("path=tfpp", "data.waypoint_dt=0.4", "dense_heads=narrow")
 ROOT = os.path.dirname(CONF_DIR)
@@ -94,7 +94,7 @@ COMMITTED = _saved_configs("runs")
 
 @pytest.mark.skipif(not COMMITTED, reason="no committed runs in this checkout")
 def test_the_default_commands_find_every_committed_run():
-    """Each run in results/runs/ (the measured sweep of results/sweep_narrow_heads/) is what
+    """Each run in results/runs/ (the pinned remake of results/sweep_pinned/) is what
     ``python -m drif.run +ablation=<name> seed=<s>`` composes today, paths aside, so the sweep
     command finds all 39 and skips them."""
     from drif.run import config_diff
@@ -120,14 +120,14 @@ def test_the_more_seeds_runs_are_what_the_default_commands_compose():
 
 
 #: folder of results/cpu_type/ -> the folder of results/ whose runs it remakes on another CPU type
-REMAKES = {"narrow_heads": "more_seeds", "zen5": "more_seeds", "epyc_f25m1": "."}
+REMAKES = {"narrow_heads": "more_seeds", "zen5": "more_seeds", "epyc_f25m1": "sweep_narrow_heads"}
 REMADE = [(saved, made) for folder, made in REMAKES.items() for saved in _saved_configs(os.path.join("cpu_type", folder, "runs"))]
 
 
 @pytest.mark.skipif(not REMADE, reason="no remade cpu_type runs in this checkout")
 def test_the_remade_cpu_type_runs_are_the_committed_command():
     """results/cpu_type/{narrow_heads,zen5}/ hold runs of results/more_seeds/ remade on other CPU
-    types, results/cpu_type/epyc_f25m1/ runs of results/runs/: the same command, so the same
+    types, results/cpu_type/epyc_f25m1/ runs of results/sweep_narrow_heads/runs/: the same command, so the same
     config, paths aside."""
     from drif.run import config_diff
     assert len(REMADE) == 24       # tfpp_single seed 3 on a Xeon; seeds 3-5 on an EPYC of family 26; on one of family 25, model 1: all ten learned rows, sanity_cruise, expert seed 0, Table I's four learned rows seeds 1 and 2
@@ -211,7 +211,7 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
     default commands (the second of each pair through the first's checkpoint), under Haswell's or
     SkylakeX's OpenBLAS kernels; with the same weights, Haswell's drove an AVX2 EPYC's records (for
     seeds 3-5, the family-26 EPYC's of 2026-12-21) and SkylakeX's the family-25 AVX-512 EPYC's
-    (results/runs/, results/more_seeds/), route for route."""
+    (results/sweep_narrow_heads/runs/, results/more_seeds/), route for route."""
     from drif.run import config_diff
     made = sorted((saved.split(os.sep)[-5], *_made(saved)[:2]) for saved in OPENBLAS_RUNS)
     assert made == sorted([("haswell", "drif", "0"), ("haswell", "sanity_cruise", "0"), ("skylakex", "drif", "0"),
@@ -228,7 +228,7 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
                                                                           ("pinned_skylakex", "tfpp"),
                                                                           ("pinned_skylakex", "tfpp_single")} else []), saved
         summary, records = _run(os.path.dirname(saved))
-        against = (("more_seeds/runs" if int(seed) >= 3 else "runs") if "skylakex" in setting else haswell[name])
+        against = (("more_seeds/runs" if int(seed) >= 3 else "sweep_narrow_heads/runs") if "skylakex" in setting else haswell[name])
         other, other_records = _run(os.path.join(ROOT, "results", against, name, f"seed_{seed}"))
         assert stage2_digest(summary) == stage2_digest(other) and records == other_records, (saved, against)
 

@@ -275,7 +275,8 @@ def records(folder) -> dict:
 
 def test_the_expert_drives_the_committed_records(tmp_path):
     """The simulator and the expert, as they are now, give the committed expert row's route
-    records (results/runs/expert/seed_0, made on an AVX-512 AMD EPYC at b9583c6, route for route the
+    records (results/runs/expert/seed_0, made under the OpenBLAS pin on a family-26 EPYC at 753150c, the same
+    records as results/sweep_narrow_heads/runs/expert/seed_0's of b9583c6 on an AVX-512 EPYC, and route for route the
     records the AVX2 EPYC made at f6a1bb3, results/wide_heads_recipe/; the datasets' shard digests
     show the expert drives alike on the Intel Xeon), wall time aside: a speed-up that
     changes a single bit of a drive fails here. Routes whose traffic yields at conflict zones,
@@ -294,21 +295,23 @@ def test_the_expert_drives_the_committed_records(tmp_path):
 
 def test_the_rule_agent_drives_as_on_avx2_machines_where_openblas_kernels_parted_them(tmp_path):
     """Routes 175 and 196 of the default suite: `sanity_cruise` drove them otherwise where numpy's
-    OpenBLAS ran its SkylakeX kernels (results/runs/, made on an AVX-512 AMD EPYC of family 25) than
+    OpenBLAS ran its SkylakeX kernels (results/sweep_narrow_heads/runs/, made on an AVX-512 AMD EPYC of family 25) than
     where it ran its Haswell ones (results/sweep_from_nothing/, an AVX2 EPYC): their ``ddot`` rounds
     a dot product of 2-vectors otherwise. Importing drif pins Haswell's (drif.BLAS_PINS,
-    results/openblas/), so every machine that can run them drives the second, wall time aside."""
+    results/openblas/), so every machine that can run them drives the second, wall time aside, as the
+    promoted sweep (results/runs/, made under the pin) did."""
     from drif.scoring import write_outputs
 
     results = os.path.join(os.path.dirname(__file__), "..", "results")
     haswell = records(os.path.join(results, "sweep_from_nothing", "runs", "sanity_cruise", "seed_0"))
-    skylakex = records(os.path.join(results, "runs", "sanity_cruise", "seed_0"))
+    skylakex = records(os.path.join(results, "sweep_narrow_heads", "runs", "sanity_cruise", "seed_0"))
+    pinned = records(os.path.join(results, "runs", "sanity_cruise", "seed_0"))
     suite = {r["index"]: r for r in make_suite(2024, 220)}
     write_outputs(tmp_path, [run_route(suite[i], SanityCruise) for i in (175, 196)])
     now = records(tmp_path)
     for i in (175, 196):
         assert haswell[i] != skylakex[i]                    # the two kernels drive these routes apart
-        assert now[i] == haswell[i], i
+        assert now[i] == haswell[i] == pinned[i], i
 
 
 def test_same_seed_same_records_whatever_the_worker_count():

@@ -52,7 +52,7 @@ def pairs(runs: dict, smooth: dict) -> list:
             name = name.format(row=row)
             for seed in sorted(smooth.get(name, {})):
                 if seed not in runs.get(row, {}):
-                    sys.exit(f"runs/{name}/seed_{seed} has no ../runs/{row}/seed_{seed} to compare with")
+                    sys.exit(f"runs/{name}/seed_{seed} has no ../sweep_narrow_heads/runs/{row}/seed_{seed} to compare with")
                 out.append((row, preset, seed, runs[row][seed], smooth[name][seed]))
     return out
 
@@ -156,7 +156,7 @@ def validation_table(val: dict) -> str:
 
 def main():
     val = load_runs(os.path.join(HERE, "validation"))
-    base, smooth = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds")), load_runs(HERE)
+    base, smooth = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds")), load_runs(HERE)
     pp = pairs(base, smooth)
     if not pp:
         sys.exit(f"no finished runs under {HERE}/runs/; make them with the command in README.md")

@@ -57,7 +57,7 @@ def main():
     ap.add_argument("--cache", default="cache/sweep_narrow_heads")
     ap.add_argument("--out", default=os.path.join(HERE, "trace.png"))
     a = ap.parse_args()
-    off = logs_of(os.path.join(HERE, "..", "runs", a.row, f"seed_{a.seed}"), a.cache)
+    off = logs_of(os.path.join(HERE, "..", "sweep_narrow_heads", "runs", a.row, f"seed_{a.seed}"), a.cache)
     on = logs_of(os.path.join(HERE, "runs", f"{a.row}_comfort", f"seed_{a.seed}"), a.cache)
     rid = a.route if a.route is not None else pick(off, on)
     if rid not in off or rid not in on:

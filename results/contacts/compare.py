@@ -36,7 +36,7 @@ from drif.report import (driven, equal_records, load_runs, paired_cells, paired_
 BASE = os.path.join(HERE, "..", "cpu_type", "epyc_f25m1")
 #: the overlap runs made on another machine type under the OpenBLAS pin (the ablation rows at seeds 1 and 2)
 PINNED = os.path.join(HERE, "overlap")
-SWEEP = os.path.join(HERE, "..")
+SWEEP = os.path.join(HERE, "..", "sweep_narrow_heads")
 METRICS = ("DS", "SR", "CRoute", "Coll_per_km")
 #: every pair of Table I's four learned rows, the better by the paper's DS first (the first three: Table I's claims)
 COMPARISONS = (("drif", "tfpp"), ("drif", "drif_single"), ("drif", "tfpp_single"),

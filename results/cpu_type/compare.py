@@ -78,7 +78,7 @@ def xeon_rows_table(recipe: dict, sets: dict) -> str:
 
 #: folder here -> (the CPU type its remade runs were made on, the folder of the runs they remake)
 REMADE = {"narrow_heads": ("Xeon", "more_seeds"), "zen5": ("EPYC fam. 26", "more_seeds"),
-          "epyc_f25m1": ("EPYC fam. 25 AVX2, at a later commit", ".")}
+          "epyc_f25m1": ("EPYC fam. 25 AVX2, at a later commit", "sweep_narrow_heads")}
 
 
 def same_records(a: list, b: list) -> str:
@@ -108,7 +108,7 @@ def narrow_table() -> str:
 
 
 #: earlier runs of the default's rows, by the machine that made them: (folder of results/, CPU type)
-EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17"), ("sweep_from_nothing/runs", "AVX2 EPYC"),
+EARLIER = (("sweep_narrow_heads/runs", "AVX-512 EPYC, family 25, model 17"), ("sweep_from_nothing/runs", "AVX2 EPYC"),
            ("wide_heads_recipe/runs", "AVX2 EPYC"))
 
 

@@ -57,7 +57,7 @@ def rows(default: dict, average: dict, long: dict) -> str:
 
 
 def main():
-    default = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
+    default = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds"))
     here = load_runs(HERE)
     drif_avg = load_runs(os.path.join(HERE, "..", "ema"))
     long = load_runs(os.path.join(HERE, "..", "stage2_epochs"))

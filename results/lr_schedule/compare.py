@@ -81,7 +81,7 @@ def spread(default: dict, changed: dict, long: dict, name=CHANGED) -> str:
 
 def main(here: str = HERE, arms=ARMS, labels=LABELS, name=CHANGED):
     """Write ``here``/README.md's blocks: ``here``/runs/ against the default's runs and the 4-epoch ones."""
-    default = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
+    default = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds"))
     changed = load_runs(here)
     long = load_runs(os.path.join(HERE, "..", "stage2_epochs"))
     blocks = []

@@ -85,7 +85,7 @@ def rule(default: dict, here: dict) -> str:
 
 
 def main():
-    default = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))["drif"]
+    default = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds"))["drif"]
     here = load_runs(HERE).get("drif", {})
     if len(here) < 2:
         sys.exit("fewer than two drif runs in results/more_routes/runs; make them with the command in its README.md")

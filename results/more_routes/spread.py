@@ -75,7 +75,7 @@ def split_table(default: dict, routes: dict) -> str:
 
 
 def main():
-    default = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
+    default = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds"))
     missing = [r for r in ROWS if len(default.get(r, {})) < 2]
     if missing:
         raise SystemExit(f"fewer than two seeds of {', '.join(missing)} in results/runs and results/more_seeds/runs")

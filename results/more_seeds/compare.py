@@ -75,12 +75,12 @@ def pair_table(runs: dict) -> str:
 
 
 def main():
-    runs = merge_runs(os.path.join(HERE, ".."), HERE)
+    runs = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), HERE)
     missing = sorted({n for p in PAIRS for n in p} - set(runs))
     if missing:
-        sys.exit(f"no finished {missing[0]} run in ../runs/ or runs/ here; make it with the command in README.md")
+        sys.exit(f"no finished {missing[0]} run in ../sweep_narrow_heads/runs/ or runs/ here; make it with the command in README.md")
     readme = os.path.join(HERE, "README.md")
-    t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../runs/, 3 and up from runs/ here)",
+    t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../sweep_narrow_heads/runs/, 3 and up from runs/ here)",
                    os.path.join(HERE, "..", "..", "ablations"))
     write_blocks(readme, (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)))
 

@@ -23,7 +23,7 @@ from by_scenario import scenario_means  # noqa: E402
 from drif.report import load_runs, mean_ci, paired_stats, route_differences, write_blocks  # noqa: E402
 
 #: seed -> (folder of the narrow run, folder of the wide run), each holding runs/drif/seed_<s>
-SOURCES = {**{s: ("", "wide_heads_recipe") for s in (0, 1, 2)}, **{s: ("more_seeds", "onramp_lead") for s in (9, 10, 11)}}
+SOURCES = {**{s: ("sweep_narrow_heads", "wide_heads_recipe") for s in (0, 1, 2)}, **{s: ("more_seeds", "onramp_lead") for s in (9, 10, 11)}}
 NEW = (9, 10, 11)      # the seeds the test added; 0-2 are the lead's own
 
 

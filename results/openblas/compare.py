@@ -23,7 +23,7 @@ SETTINGS = ("haswell", "skylakex", "pinned", "pinned_skylakex")
 #: what the runs made before the pin had in OPENBLAS_CORETYPE (they did not record it)
 BEFORE_PIN = {"haswell": "Haswell (the shell's; not recorded)", "skylakex": "SkylakeX (not recorded)"}
 #: earlier runs, by the machine that made them: (folder of results/, CPU type)
-EARLIER = (("runs", "AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
+EARLIER = (("sweep_narrow_heads/runs", "AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),
            ("cpu_type/epyc_f25m1/runs", "AVX2 EPYC, family 25, model 1 (no AVX-512 kernels)"),
            ("sweep_from_nothing/runs", "AVX2 EPYC (no AVX-512 kernels)"),
            ("more_seeds/runs", "seeds 3-5: AVX-512 EPYC, family 25, model 17 (kernels not recorded)"),

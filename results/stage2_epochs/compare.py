@@ -53,7 +53,7 @@ def cost(short: dict, long: dict) -> str:
     with open(os.path.join(HERE, "..", "sweep_narrow_heads", "jobs.csv")) as f:
         sweep = sum(float(row["process_s"]) for row in csv.DictReader(f))
     stage2 = 0.0
-    for p in glob.glob(os.path.join(HERE, "..", "runs", "*", "seed_*", "run.json")):
+    for p in glob.glob(os.path.join(HERE, "..", "sweep_narrow_heads", "runs", "*", "seed_*", "run.json")):
         with open(p) as f:
             stage2 += json.load(f)["provenance"]["wall_time_s"].get("stage2", 0.0)
     r = float(np.median(ratio))
@@ -69,7 +69,7 @@ def cost(short: dict, long: dict) -> str:
 
 
 def main():
-    short = merge_runs(os.path.join(HERE, ".."), os.path.join(HERE, "..", "more_seeds"))
+    short = merge_runs(os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "more_seeds"))
     long = load_runs(HERE)
     blocks = []
     for row in ROWS:

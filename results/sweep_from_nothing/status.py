@@ -1,8 +1,9 @@
 """Writes this folder's status into its README from its run folders and ``jobs.csv`` (no simulation).
 
     python results/sweep_from_nothing/status.py
-    python results/sweep_from_nothing/status.py --folder results/sweep_narrow_heads --runs results
-        # another sweep's folder, whose runs were promoted to results/runs/
+    python results/sweep_from_nothing/status.py --folder results/sweep_pinned --runs results \
+        --committed results/sweep_narrow_heads
+        # another sweep's folder, whose runs were promoted to results/runs/, against the runs they replaced
 
 Three tables, and a fourth where runs here were made with another recipe than the committed ones:
 - each run's wall time per stage (from its run.json) and its process's wall time, start to exit

@@ -1,6 +1,6 @@
 """Narrow heads against wide, by scenario type: is a change confined to some scenarios (no simulation).
 
-    python results/sweep_narrow_heads/by_scenario.py     # the narrow heads' runs in results/runs/ against
+    python results/sweep_narrow_heads/by_scenario.py     # the narrow heads' runs in runs/ here against
                                                          # the wide heads' in results/wide_heads_recipe/runs/
 
 For every learned run here whose config hash differs from the committed run of the same variant
@@ -64,8 +64,8 @@ def table(u: dict, here: dict) -> str:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--here", default=os.path.join(HERE, ".."),
-                    help="the folder whose runs/ holds the narrow heads' runs (default: results/, where they were promoted)")
+    ap.add_argument("--here", default=HERE,
+                    help="the folder whose runs/ holds the narrow heads' runs (default: this folder, where they were archived)")
     ap.add_argument("--committed", default=os.path.join(HERE, "..", "wide_heads_recipe"),
                     help="the folder whose runs/ holds the wide heads' runs (default: results/wide_heads_recipe)")
     a = ap.parse_args()

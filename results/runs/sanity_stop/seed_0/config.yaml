@@ -3,8 +3,8 @@ seed: 0
 force: false
 progress: false
 paths:
-  results: results/sweep_narrow_heads
-  cache: cache/sweep_narrow_heads
+  results: results/sweep_pinned
+  cache: cache/sweep_pinned
 scale:
   name: default
   eval_routes: 220
@@ -19,10 +19,12 @@ bench:
   workers: 0
   suite_file: null
   scenarios: null
+  contacts: overlap
 agent:
   kind: sanity_stop
   checkpoint: null
   creep: null
+  smooth: null
 data:
   train_routes: 220
   stride: 2
@@ -73,11 +75,15 @@ train:
     lr: 0.0003
     batch_size: 32
     weight_decay: 0.01
+    schedule: epoch
+    ema: null
   stage2:
     epochs: 2
     lr: 0.0003
     batch_size: 32
     weight_decay: 0.01
+    schedule: epoch
+    ema: null
   stage2_aux: false
   init_from: stage1
   device: auto
