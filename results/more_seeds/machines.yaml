@@ -1,4 +1,4 @@
-# Which CPU type made each batch of seeds: ../runs/ (0-2) and runs/ here (3 and up), and the runs of
+# Which CPU type made each batch of seeds: ../sweep_narrow_heads/runs/ (0-2; ../runs/ until 2026-12-25) and runs/ here (3 and up), and the runs of
 # ../comfort/ made from their checkpoints. Read by compare.py here and ../comfort/compare.py
 # (drif.report.seed_batches): each batch is read alone, each type's batches also together, and all
 # seeds together. A CPU type can train other weights than another (../cpu_type/), and a seed's
