@@ -35,6 +35,7 @@ SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_t
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads"]))
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned", "--runs", "results",
                                                  "--committed", "results/sweep_narrow_heads"]))
+SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned_clean", "--committed", "results"]))
 #: runs a results script with drif.report.write_block redirected to copies of the READMEs it
 #: writes (``<n>.md`` in the copies folder, and ``copies.json``: each copy -> its README's path)
 RUNNER = """
