@@ -54,10 +54,15 @@ def _saved_configs(folder):
     return sorted(glob.glob(os.path.join(ROOT, "results", folder, "*", "seed_*", "config.yaml")))
 
 
-def _default_run(name, seed):
-    """The default's committed run of a row and seed, relative to the root: results/runs/ holds
-    seeds 0-2, results/more_seeds/runs/ 3 and up."""
-    return f"{'results' if int(seed) <= 2 else 'results/more_seeds'}/runs/{name}/seed_{seed}"
+#: the default sweep before the OpenBLAS pin (in results/runs/ until 2026-12-25): the seeds 0-2
+#: the experiment folders' runs were made beside and are paired with
+ARCHIVED_SWEEP = "results/sweep_narrow_heads"
+
+
+def _default_run(name, seed, sweep="results"):
+    """The default's committed run of a row and seed, relative to the root: ``sweep``'s runs/
+    (results/runs/ unless another sweep is named) holds seeds 0-2, results/more_seeds/runs/ 3 and up."""
+    return f"{sweep if int(seed) <= 2 else 'results/more_seeds'}/runs/{name}/seed_{seed}"
 
 
 def _made(saved):
@@ -183,7 +188,7 @@ CONTACT_OVERLAP_RUNS = _saved_configs(os.path.join("contacts", "overlap", "runs"
 def test_the_contacts_overlap_runs_are_the_sweeps_rows_remade_under_the_pin():
     """results/contacts/overlap/: `drif` and the six ablation rows at seeds 1 and 2, remade on another
     machine type under drif's OpenBLAS pin with the default command (paths aside). Each ran
-    Haswell's kernels and trained the sweep's stage-2 bytes (results/runs/), and `drif`, the
+    Haswell's kernels and trained the sweep's stage-2 bytes (the archived sweep's, which compare.py pairs them with), and `drif`, the
     control, drove all 220 of results/cpu_type/epyc_f25m1/'s records at each seed, which is what
     lets results/contacts/compare.py pair these rows with that folder's `drif`."""
     from drif.run import config_diff
@@ -193,7 +198,7 @@ def test_the_contacts_overlap_runs_are_the_sweeps_rows_remade_under_the_pin():
         name, seed, made = _made(saved)
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}")) == {}, saved
         summary, records = _run(os.path.dirname(saved))
-        sweep, _ = _run(os.path.join(ROOT, "results", "runs", name, f"seed_{seed}"))
+        sweep, _ = _run(os.path.join(ROOT, _default_run(name, seed, ARCHIVED_SWEEP)))
         assert summary["provenance"]["cpu"]["openblas"] == "Haswell", saved
         assert summary["provenance"]["checkpoint_sha256"] == sweep["provenance"]["checkpoint_sha256"], saved
         if name == "drif":
@@ -235,7 +240,7 @@ def test_the_openblas_runs_are_the_default_commands_and_drove_the_records_their_
 
 #: results/<folder>/ -> the override its README's commands add to a row and the seeds they made
 #: of each row, each paired with the narrow-head 2-epoch run of the same row and seed
-#: (results/runs/ for the default's seeds 0-2, results/more_seeds/ for 3 and up)
+#: (the archived sweep's runs for seeds 0-2, as the folders' compare scripts pair them, results/more_seeds/ for 3 and up)
 CONTROLS = {"onramp_lead": ("dense_heads=wide", {"drif": (9, 10, 11)}),
             "stage2_epochs": ("scale.stage2_epochs=4", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11), "tfpp": (0, 1, 2, 9, 10, 11)}),
             "lr_schedule": ("train.stage2.schedule=step", {"drif": (0, 1, 2, 3, 4, 5, 9, 10, 11)}),
@@ -259,7 +264,7 @@ def test_the_control_runs_are_default_rows_with_one_override(folder):
         made_seeds.setdefault(name, []).append(int(seed))
     assert {row: tuple(sorted(s)) for row, s in made_seeds.items()} == seeds
     for saved, (name, seed, made) in zip(saved_all, made_all):
-        partner = os.path.join(ROOT, _default_run(name, seed))
+        partner = os.path.join(ROOT, _default_run(name, seed, ARCHIVED_SWEEP))
         assert os.path.exists(os.path.join(partner, "config.yaml")), saved
         assert config_diff(made, _compose(f"+ablation={name}", f"seed={seed}", override)) == {}, saved
         digests = [json.load(open(os.path.join(d, "run.json")))["provenance"]["checkpoint_sha256"]["stage1"]
