@@ -50,13 +50,18 @@ def cost(short: dict, long: dict) -> str:
     sd = {e: float(np.std(v, ddof=1)) for e, v in ds.items()}
     ade = {e: [r[s]["provenance"]["val_metrics"]["ADE"] for s in seeds] for e, r in ((2, short), (4, long))}
     ratio = [long[s]["provenance"]["wall_time_s"]["stage2"] / short[s]["provenance"]["wall_time_s"]["stage2"] for s in seeds]
-    with open(os.path.join(HERE, "..", "sweep_narrow_heads", "jobs.csv")) as f:
-        sweep = sum(float(row["process_s"]) for row in csv.DictReader(f))
-    stage2 = 0.0
-    for p in glob.glob(os.path.join(HERE, "..", "sweep_narrow_heads", "runs", "*", "seed_*", "run.json")):
-        with open(p) as f:
-            stage2 += json.load(f)["provenance"]["wall_time_s"].get("stage2", 0.0)
     r = float(np.median(ratio))
+
+    def applied(folder: str, what: str) -> str:
+        """The ratio applied to a sweep from nothing: its processes' sum, stage 2's share."""
+        with open(os.path.join(HERE, "..", folder, "jobs.csv")) as f:
+            sweep = sum(float(row["process_s"]) for row in csv.DictReader(f))
+        stage2 = 0.0
+        for p in glob.glob(os.path.join(HERE, "..", folder, "runs", "*", "seed_*", "run.json")):
+            with open(p) as f:
+                stage2 += json.load(f)["provenance"]["wall_time_s"].get("stage2", 0.0)
+        return (f"{what} (`../{folder}/`, {sweep:,.0f} s, stage 2 {stage2 / sweep:.0%} of it) at that ratio: "
+                f"{(sweep + stage2 * (r - 1)) / 3600:.1f} h")
     return "\n".join([
         f"**`drif`, seeds {','.join(map(str, seeds))}:**", "",
         f"- DS mean {np.mean(ds[2]):.2f} / {np.mean(ds[4]):.2f}, sd {sd[2]:.2f} / {sd[4]:.2f} at 2 / 4 epochs "
@@ -64,8 +69,9 @@ def cost(short: dict, long: dict) -> str:
         f"- validation ADE against DS over the {2 * len(seeds)} runs: correlation "
         f"{np.corrcoef(ade[2] + ade[4], ds[2] + ds[4])[0, 1]:+.2f}; the change in ADE against the change in DS, "
         f"seed by seed: {np.corrcoef(np.subtract(ade[4], ade[2]), np.subtract(ds[4], ds[2]))[0, 1]:+.2f}",
-        f"- stage 2 at 4 epochs takes {r:.2f}x the time (median; {min(ratio):.2f}-{max(ratio):.2f}x); the measured sweep "
-        f"({sweep:,.0f} s, stage 2 {stage2 / sweep:.0%} of it) at that ratio: {(sweep + stage2 * (r - 1)) / 3600:.1f} h"])
+        f"- stage 2 at 4 epochs takes {r:.2f}x the time (median; {min(ratio):.2f}-{max(ratio):.2f}x); "
+        + applied("sweep_narrow_heads", "the sweep measured before the pin, whose runs these are paired with")
+        + "; " + applied("sweep_pinned_clean", "the sweep measured under the pin")])
 
 
 def main():
