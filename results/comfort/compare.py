@@ -5,7 +5,8 @@
 Each run here (runs/<row>_<smooth|comfort>/seed_<s>) evaluated the stage-2 checkpoint of the run
 <row>/seed_<s> with the comfort limits on, and nothing else changed: same weights, same suite, same
 code of the closed loop. So each pair differs by the limits alone, route by route. That run is
-the default's (../runs/, seeds 0-2) or one of ../more_seeds/ (seeds 3 and up, same recipe and commit;
+the default's (../sweep_narrow_heads/runs/, seeds 0-2 of the sweep before the OpenBLAS pin, archived)
+or one of ../more_seeds/ (seeds 3 and up, same recipe and commit;
 each batch of seeds on the CPU type ../more_seeds/machines.yaml names).
 The first table lists both runs' metrics; the second the paired per-route differences on minus
 off (drif.report's ``paired_stats``, as the claims checks compute them: the per-route interval,

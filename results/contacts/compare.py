@@ -10,7 +10,7 @@ machine type, under ``overlap``), paired route by route. The ablation rows at se
 made on another machine type under drif's OpenBLAS pin: their ``overlap`` runs are in
 ``overlap/runs/<agent>/seed_<s>``, with `drif` at each seed there as the control. Its records must equal
 the epyc_f25m1 run's (block ``overlap_checks``, which also holds each run's stage-2 bytes and
-records against the sweep's in ``../runs/``); where the control fails, its (name, seed) is
+records against the archived sweep's in ``../sweep_narrow_heads/runs/``); where the control fails, its (name, seed) is
 not paired with the other machine's runs (its comparisons at that seed are left out). Blocks: the agents (``agents``),
 `drif`'s scenario types (``scenarios``) and, for each pair of Table I's
 four learned rows, what the rule changes in it (``rows``), and each learned row's change per

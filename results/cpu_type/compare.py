@@ -18,7 +18,8 @@ Last (block ``narrow``), controls with today's 16-channel heads: `tfpp_single` r
 Xeon (narrow_heads/runs/tfpp_single/seed_<s>) and on an AMD EPYC of family 26 (zen5/runs/...)
 against the family-25 EPYC's run of the same seed in ../more_seeds/runs/, and seed 0 of Table I's
 four learned rows and two rule rows remade from an empty cache at later commits on an AVX2 EPYC
-of family 25, model 1 (epyc_f25m1/runs/...) against the sweep's runs in ../runs/ (``REMADE``).
+of family 25, model 1 (epyc_f25m1/runs/...) against the sweep's runs in ../sweep_narrow_heads/runs/ (archived: the sweep before the OpenBLAS
+pin; ``REMADE``).
 """
 import os
 import sys

@@ -3,7 +3,8 @@
     python results/ema_rows/compare.py      # prints the blocks and writes them into README.md
 
 Runs: `tfpp` with ``train.stage2.ema=0.998`` here (runs/tfpp/seed_<s>), `drif` with it in ../ema/;
-the default's are ../runs/ (seeds 0-2) and ../more_seeds/runs/ (3 and up), the 4-epoch ones
+the default's are ../sweep_narrow_heads/runs/ (seeds 0-2 of the sweep before the OpenBLAS pin,
+archived) and ../more_seeds/runs/ (3 and up), the 4-epoch ones
 ../stage2_epochs/. Each seed's stage-1 digest must equal its default partner's (else it exits
 naming the seed). Blocks: `tfpp` seed by seed, the average − the default (``tfpp``); `drif` − `tfpp`
 under each recipe over the seeds all of them have, the per-seed sd of that difference and the

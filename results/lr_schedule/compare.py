@@ -3,7 +3,8 @@
 
     python results/lr_schedule/compare.py      # prints the blocks and writes them into README.md
 
-The default's runs are ../runs/<row>/seed_<s> (seeds 0-2) and ../more_seeds/runs/<row>/seed_<s>
+The default's runs are ../sweep_narrow_heads/runs/<row>/seed_<s> (seeds 0-2 of the sweep before the
+OpenBLAS pin, archived there, with which these were made) and ../more_seeds/runs/<row>/seed_<s>
 (seeds 3 and up); the step-schedule runs are runs/<row>/seed_<s> here; the 4-epoch runs are
 ../stage2_epochs/runs/<row>/seed_<s>. A seed pairs when both runs start stage 2 from the same
 stage-1 bytes (run.json's digest); a pair that does not exits with the seed named.

@@ -3,7 +3,8 @@
 
     python results/more_routes/compare.py      # prints the blocks and writes them into README.md
 
-Runs: this folder's (runs/drif/seed_<s>) against the default's twelve seeds, ../runs/ (0-2) and
+Runs: this folder's (runs/drif/seed_<s>) against the default's twelve seeds, ../sweep_narrow_heads/runs/ (0-2, the sweep
+before the OpenBLAS pin, archived) and
 ../more_seeds/runs/ (3-11). A seed here trains on other data than the default's seed of the same
 number, so the comparison is between the seed means (Welch), not paired. Blocks: the runs seed by
 seed with their validation metrics and stage times (``seeds``); the two means, the spread and the

@@ -3,7 +3,8 @@ multi-frame DRiF against multi-frame TF++, single-frame DRiF and single-frame TF
 
     python results/more_seeds/compare.py      # prints the tables and writes them into README.md
 
-Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>, the measured sweep); seeds 3 and up
+Seeds 0-2 are the default's runs as they were before the OpenBLAS pin
+(../sweep_narrow_heads/runs/<name>/seed_<s>, the sweep archived there); seeds 3 and up
 are this folder's (runs/<name>/seed_<s>), made with the same command and commit (drif.report's
 ``merge_runs`` joins the two), each batch of seeds on the CPU type machines.yaml names (another
 type can train other weights: ../cpu_type/).

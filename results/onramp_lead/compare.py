@@ -2,7 +2,8 @@
 
     python results/onramp_lead/compare.py      # prints the block and writes it into README.md
 
-Narrow: the default's `drif` (16-channel static and risk heads) at seeds 0-2 (../runs/) and 9-11
+Narrow: the default's `drif` (16-channel static and risk heads) at seeds 0-2 (../sweep_narrow_heads/runs/,
+the sweep before the OpenBLAS pin, archived) and 9-11
 (../more_seeds/runs/). Wide: the same command with ``dense_heads=wide`` (32 channels) at seeds 0-2
 (../wide_heads_recipe/runs/) and 9-11 (runs/ here). Within a seed both share the stage-1
 checkpoint and the data, so each seed is one paired unit. For every scenario type: narrow − wide,

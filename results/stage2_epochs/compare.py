@@ -2,7 +2,8 @@
 
     python results/stage2_epochs/compare.py      # prints the blocks and writes them into README.md
 
-The 2-epoch runs are ../runs/<row>/seed_<s> (the default sweep's seeds 0-2) and
+The 2-epoch runs are ../sweep_narrow_heads/runs/<row>/seed_<s> (seeds 0-2 of the default sweep made
+before the OpenBLAS pin, archived there: these runs were paired with them) and
 ../more_seeds/runs/<row>/seed_<s> (seeds 3 and up); the 4-epoch runs are runs/<row>/seed_<s> here.
 A seed is one paired unit when both runs start stage 2 from the same stage-1 bytes (the digest in
 run.json); a pair that does not exits with the seed named.
