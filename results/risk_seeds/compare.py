@@ -1,0 +1,134 @@
+"""The risk branch at more seeds: DRiF against w/o Risk under the OpenBLAS pin (no simulation).
+
+    python results/risk_seeds/compare.py      # prints the blocks and writes them into README.md
+
+Seeds 0-2 are the default's runs (../runs/<name>/seed_<s>); seeds 3 and up are this folder's
+(runs/<name>/seed_<s>), made with the same code, pin and machine type (drif.report's
+``merge_runs`` joins the two). Three blocks: DS per seed; ``drif`` − ``wo_risk`` paired per route
+(drif.report's ``route_differences`` and ``paired_stats``, as the claims checks compute them)
+over each batch of seeds, the new seeds and all, with the per-seed mean differences, their
+standard deviation and the seeds a gap of the paper's size and of ours would take
+(``seeds_to_resolve``); the DS difference by scenario type (../sweep_narrow_heads/by_scenario.py's
+``scenario_means``, one unit per seed); and, for every ``drif`` run here, whether it retrained the checkpoint
+bytes of ../more_seeds/' run of the same seed (made before the pin) and how many of its 220
+routes it drove otherwise.
+"""
+import os
+import sys
+
+import numpy as np
+from omegaconf import OmegaConf
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RESULTS = os.path.join(HERE, "..")
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "sweep_narrow_heads"),
+                os.path.join(HERE, "..", "sweep_from_nothing")]
+import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
+
+from by_scenario import scenario_means  # noqa: E402
+from drif.report import (equal_records, load_runs, mean_ci, merge_runs, paired_stats, route_differences,  # noqa: E402
+                         seeds_to_resolve, write_blocks)
+
+BETTER, WORSE = "drif", "wo_risk"
+METRICS = ("DS", "SR", "CRoute")
+#: the batches of seeds read apart: the default's, and the two batches made here
+BATCHES = ((0, 1, 2), (3, 4, 5), (9, 10, 11))
+
+
+def paper_gaps() -> dict:
+    """metric -> the paper's drif - wo_risk, from ablations/ablations.yaml (what the report reads);
+    the ablation tables give no CRoute."""
+    t = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "ablations.yaml"))
+    rows = t.tables.static_risk.rows
+    return {c: rows[BETTER].paper[i] - rows[WORSE].paper[i] for i, c in enumerate(t.columns)}
+
+
+def per_seed_table(runs: dict) -> str:
+    seeds = sorted(set(runs[BETTER]) | set(runs[WORSE]))
+    lines = ["| row | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | std |",
+             "|---|" + "---|" * (len(seeds) + 2)]
+    for n in (BETTER, WORSE):
+        ds = [runs[n][s]["metrics"]["DS"] if s in runs[n] else None for s in seeds]
+        have = [d for d in ds if d is not None]
+        std = f"{np.std(have, ddof=1):.2f}" if len(have) > 1 else "--"
+        lines.append(f"| `{n}` | " + " | ".join("--" if d is None else f"{d:.2f}" for d in ds)
+                     + f" | {np.mean(have):.2f} | {std} |")
+    return "\n".join(lines)
+
+
+def parts(seeds) -> list[tuple]:
+    have = sorted(seeds)
+    out = [tuple(s for s in have if s in b) for b in BATCHES]
+    out += [tuple(s for s in have if s not in BATCHES[0]), tuple(have)]
+    return [p for p in dict.fromkeys(out) if p]
+
+
+def pair_table(runs: dict) -> str:
+    gaps = paper_gaps()
+    lines = ["| metric | seeds | per-seed mean differences | sd | `drif` − `wo_risk`, paired, pooled | paper | "
+             "paper's gap inside ours? | resolved? | seeds to resolve the paper's gap | seeds to resolve ours |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for metric in METRICS:
+        gap = gaps.get(metric)
+        for part in parts(set(runs[BETTER]) & set(runs[WORSE])):
+            sub = {k: {s: runs[k][s] for s in part} for k in (BETTER, WORSE)}
+            diffs, per_seed = route_differences(sub, BETTER, WORSE, metric)
+            m, ci, _, n = paired_stats(diffs, per_seed)
+            sd = float(np.std(per_seed, ddof=1)) if n > 1 else None
+            need = (lambda g: "--" if sd is None or g is None else str(seeds_to_resolve(sd, g) or "more than 20"))
+            lines.append(f"| {metric} | {','.join(map(str, part))} | " + ", ".join(f"{d:+.2f}" for d in per_seed)
+                         + f" | {'--' if sd is None else f'{sd:.2f}'} | {m:+.2f} ± {ci:.2f} | "
+                         + ("--" if gap is None else f"{gap:+.2f}") + " | "
+                         + ("--" if gap is None else ("yes" if abs(m - gap) <= ci else "no"))
+                         + f" | {'yes' if abs(m) > ci else 'no'} | {need(gap)} | {need(m)} |")
+    return "\n".join(lines)
+
+
+def scenario_table(runs: dict) -> str:
+    """drif - wo_risk DS by scenario type: one unit per seed (the type's routes, route for route)."""
+    seeds = sorted(set(runs[BETTER]) & set(runs[WORSE]))
+    units = {s: scenario_means(runs[BETTER][s]["records"], runs[WORSE][s]["records"]) for s in seeds}
+    counts: dict = {}
+    for r in runs[BETTER][seeds[0]]["records"]:
+        counts[r["scenario_name"]] = counts.get(r["scenario_name"], 0) + 1
+    lines = ["| scenario | routes | " + " | ".join(f"s{s}" for s in seeds) + " | mean ± 95 % t interval | units < 0 |",
+             "|---|---|" + "---|" * (len(seeds) + 2)]
+    for scen in sorted(counts):
+        vals = [units[s].get(scen) for s in seeds]
+        m, ci = mean_ci(vals)
+        lines.append(f"| {scen} | {counts[scen]} | " + " | ".join(f"{v:+.1f}" for v in vals)
+                     + f" | {m:+.2f} ± {'--' if ci is None else f'{ci:.2f}'} | {sum(v < 0 for v in vals)} of {len(vals)} |")
+    return "\n".join(lines)
+
+
+def digest_table(here: dict, before: dict) -> str:
+    lines = ["| seed | stage 1 (`wo_risk`'s too?) | stage 2 | the same bytes as ../more_seeds/? | routes driven otherwise | "
+             "DS here | DS there |", "|---|---|---|---|---|---|---|"]
+    for s in sorted(here.get(BETTER, {})):
+        run, old = here[BETTER][s], before.get(BETTER, {}).get(s)
+        dig = run["provenance"].get("checkpoint_sha256", {})
+        mate = here.get(WORSE, {}).get(s)
+        shared = "--" if mate is None else ("yes" if mate["provenance"].get("checkpoint_sha256", {}).get("stage1")
+                                            == dig.get("stage1") else "no")
+        if old is None:
+            lines.append(f"| {s} | {dig.get('stage1')} ({shared}) | {dig.get('stage2')} | -- (no run there) | -- | "
+                         f"{run['metrics']['DS']:.2f} | -- |")
+            continue
+        same = "yes" if old["provenance"].get("checkpoint_sha256") == dig else "no"
+        eq, both = equal_records(run["records"], old["records"])
+        lines.append(f"| {s} | {dig.get('stage1')} ({shared}) | {dig.get('stage2')} | {same} | {both - eq} of {both} | "
+                     f"{run['metrics']['DS']:.2f} | {old['metrics']['DS']:.2f} |")
+    return "\n".join(lines)
+
+
+def main():
+    runs = merge_runs(RESULTS, HERE)
+    if not all(set(runs.get(n, {})) - set(BATCHES[0]) for n in (BETTER, WORSE)):
+        sys.exit("no finished drif or wo_risk run of seed 3 or up in runs/ here; make them with the command in README.md")
+    write_blocks(os.path.join(HERE, "README.md"),
+                 (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("scenarios", scenario_table(runs)),
+                  ("digests", digest_table(load_runs(HERE), load_runs(os.path.join(RESULTS, "more_seeds"))))))
+
+
+if __name__ == "__main__":
+    main()
