@@ -29,7 +29,7 @@ RECIPE_FOLDERS = ("blind_recipe", "paper_recipe", "sweep_from_nothing", "sweep_n
 SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_type/compare.py", "ema/compare.py",
                              "ema_rows/compare.py", "hit_vehicles/compare.py", "lr_schedule/compare.py",
                              "more_routes/compare.py", "more_routes/spread.py", "more_seeds/compare.py",
-                             "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py",
+                             "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py", "risk_seeds/compare.py",
                              "path_recipe/status.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
                              "sweep_narrow_heads/by_scenario.py")]
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads"]))
