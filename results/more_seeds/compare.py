@@ -24,7 +24,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src")]
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from drif.report import (LOWER_IS_BETTER, merge_runs, paired_stats, route_differences, seed_batches, seed_parts,  # noqa: E402
+from drif.report import (LOWER_IS_BETTER, ds_by_seed_md, merge_runs, paired_stats, route_differences, seed_batches, seed_parts,  # noqa: E402
                          table1_md, write_blocks)
 
 #: (better, worse): Table I's claims between learned rows (tfpp_single: the "best non-expert row" chain)
@@ -39,20 +39,6 @@ def paper_gap(t1, better: str, worse: str, metric: str) -> float:
     col = list(t1.columns).index(metric)
     gap = t1.rows[better].paper[col] - t1.rows[worse].paper[col]
     return -gap if metric in LOWER_IS_BETTER else gap
-
-
-def per_seed_table(runs: dict) -> str:
-    names = sorted({n for p in PAIRS for n in p})
-    seeds = sorted(set().union(*(runs[n] for n in names)))
-    lines = ["| row | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | std |",
-             "|---|" + "---|" * (len(seeds) + 2)]
-    for n in names:
-        ds = [runs[n][s]["metrics"]["DS"] if s in runs[n] else None for s in seeds]
-        have = [d for d in ds if d is not None]
-        std = f"{np.std(have, ddof=1):.2f}" if len(have) > 1 else "--"
-        lines.append(f"| `{n}` | " + " | ".join("--" if d is None else f"{d:.2f}" for d in ds)
-                     + f" | {np.mean(have):.2f} | {std} |")
-    return "\n".join(lines)
 
 
 def pair_table(runs: dict) -> str:
@@ -83,7 +69,7 @@ def main():
     readme = os.path.join(HERE, "README.md")
     t1 = table1_md(runs, "Table I over every seed made (seeds 0-2 from ../sweep_narrow_heads/runs/, 3 and up from runs/ here)",
                    os.path.join(HERE, "..", "..", "ablations"))
-    write_blocks(readme, (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("table1", t1)))
+    write_blocks(readme, (("seeds", ds_by_seed_md(runs, {n for p in PAIRS for n in p})), ("pairs", pair_table(runs)), ("table1", t1)))
 
 
 if __name__ == "__main__":

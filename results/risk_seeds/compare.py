@@ -26,7 +26,7 @@ sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", 
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from by_scenario import scenario_means  # noqa: E402
-from drif.report import (equal_records, load_runs, mean_ci, merge_runs, paired_stats, route_differences,  # noqa: E402
+from drif.report import (ds_by_seed_md, equal_records, load_runs, mean_ci, merge_runs, paired_stats, route_differences,  # noqa: E402
                          seeds_to_resolve, write_blocks)
 
 BETTER, WORSE = "drif", "wo_risk"
@@ -41,19 +41,6 @@ def paper_gaps() -> dict:
     t = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "ablations.yaml"))
     rows = t.tables.static_risk.rows
     return {c: rows[BETTER].paper[i] - rows[WORSE].paper[i] for i, c in enumerate(t.columns)}
-
-
-def per_seed_table(runs: dict) -> str:
-    seeds = sorted(set(runs[BETTER]) | set(runs[WORSE]))
-    lines = ["| row | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | std |",
-             "|---|" + "---|" * (len(seeds) + 2)]
-    for n in (BETTER, WORSE):
-        ds = [runs[n][s]["metrics"]["DS"] if s in runs[n] else None for s in seeds]
-        have = [d for d in ds if d is not None]
-        std = f"{np.std(have, ddof=1):.2f}" if len(have) > 1 else "--"
-        lines.append(f"| `{n}` | " + " | ".join("--" if d is None else f"{d:.2f}" for d in ds)
-                     + f" | {np.mean(have):.2f} | {std} |")
-    return "\n".join(lines)
 
 
 def parts(seeds) -> list[tuple]:
@@ -126,7 +113,7 @@ def main():
     if not all(set(runs.get(n, {})) - set(BATCHES[0]) for n in (BETTER, WORSE)):
         sys.exit("no finished drif or wo_risk run of seed 3 or up in runs/ here; make them with the command in README.md")
     write_blocks(os.path.join(HERE, "README.md"),
-                 (("seeds", per_seed_table(runs)), ("pairs", pair_table(runs)), ("scenarios", scenario_table(runs)),
+                 (("seeds", ds_by_seed_md(runs, (BETTER, WORSE))), ("pairs", pair_table(runs)), ("scenarios", scenario_table(runs)),
                   ("digests", digest_table(load_runs(HERE), load_runs(os.path.join(RESULTS, "more_seeds"))))))
 
 

@@ -421,6 +421,22 @@ def write_block(readme: str, name: str, body: str) -> bool:
     return True
 
 
+def ds_by_seed_md(runs: dict, names) -> str:
+    """A Markdown table of each of ``names``' DS per seed (``--`` where a row lacks a seed), with
+    its mean and standard deviation over the seeds it has: for the results folders' scripts."""
+    names = sorted(names)
+    seeds = sorted(set().union(*(runs[n] for n in names)))
+    lines = ["| row | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | std |",
+             "|---|" + "---|" * (len(seeds) + 2)]
+    for n in names:
+        ds = [runs[n][s]["metrics"]["DS"] if s in runs[n] else None for s in seeds]
+        have = [d for d in ds if d is not None]
+        std = f"{np.std(have, ddof=1):.2f}" if len(have) > 1 else "--"
+        lines.append(f"| `{n}` | " + " | ".join("--" if d is None else f"{d:.2f}" for d in ds)
+                     + f" | {np.mean(have):.2f} | {std} |")
+    return "\n".join(lines)
+
+
 def write_blocks(readme: str, blocks) -> None:
     """Write each ``(name, body)`` of ``blocks`` into ``readme`` (``write_block``) and print it; a
     readme or a pair of markers missing exits with a one-line error that names them (the blocks
