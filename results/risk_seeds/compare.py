@@ -27,12 +27,14 @@ import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from by_scenario import scenario_means  # noqa: E402
 from drif.report import (ds_by_seed_md, equal_records, load_runs, mean_ci, merge_runs, paired_stats, route_differences,  # noqa: E402
-                         seeds_to_resolve, write_blocks)
+                         seed_parts, seeds_to_resolve, write_blocks)
 
 BETTER, WORSE = "drif", "wo_risk"
 METRICS = ("DS", "SR", "CRoute")
-#: the batches of seeds read apart: the default's, and the two batches made here
-BATCHES = ((0, 1, 2), (3, 4, 5), (9, 10, 11))
+#: the batches of seeds read apart, for drif.report.seed_parts: the default's, and the two made
+#: here (read together too)
+DEFAULT_SEEDS = (0, 1, 2)
+BATCHES = ((DEFAULT_SEEDS,), ((3, 4, 5), (9, 10, 11)))
 
 
 def paper_gaps() -> dict:
@@ -43,13 +45,6 @@ def paper_gaps() -> dict:
     return {c: rows[BETTER].paper[i] - rows[WORSE].paper[i] for i, c in enumerate(t.columns)}
 
 
-def parts(seeds) -> list[tuple]:
-    have = sorted(seeds)
-    out = [tuple(s for s in have if s in b) for b in BATCHES]
-    out += [tuple(s for s in have if s not in BATCHES[0]), tuple(have)]
-    return [p for p in dict.fromkeys(out) if p]
-
-
 def pair_table(runs: dict) -> str:
     gaps = paper_gaps()
     lines = ["| metric | seeds | per-seed mean differences | sd | `drif` − `wo_risk`, paired, pooled | paper | "
@@ -57,7 +52,7 @@ def pair_table(runs: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|---|"]
     for metric in METRICS:
         gap = gaps.get(metric)
-        for part in parts(set(runs[BETTER]) & set(runs[WORSE])):
+        for part in seed_parts(set(runs[BETTER]) & set(runs[WORSE]), BATCHES):
             sub = {k: {s: runs[k][s] for s in part} for k in (BETTER, WORSE)}
             diffs, per_seed = route_differences(sub, BETTER, WORSE, metric)
             m, ci, _, n = paired_stats(diffs, per_seed)
@@ -110,7 +105,7 @@ def digest_table(here: dict, before: dict) -> str:
 
 def main():
     runs = merge_runs(RESULTS, HERE)
-    if not all(set(runs.get(n, {})) - set(BATCHES[0]) for n in (BETTER, WORSE)):
+    if not all(set(runs.get(n, {})) - set(DEFAULT_SEEDS) for n in (BETTER, WORSE)):
         sys.exit("no finished drif or wo_risk run of seed 3 or up in runs/ here; make them with the command in README.md")
     write_blocks(os.path.join(HERE, "README.md"),
                  (("seeds", ds_by_seed_md(runs, (BETTER, WORSE))), ("pairs", pair_table(runs)), ("scenarios", scenario_table(runs)),
