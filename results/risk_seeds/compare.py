@@ -37,24 +37,26 @@ DEFAULT_SEEDS = (0, 1, 2)
 BATCHES = ((DEFAULT_SEEDS,), ((3, 4, 5), (9, 10, 11)))
 
 
-def paper_gaps() -> dict:
-    """metric -> the paper's drif - wo_risk, from ablations/ablations.yaml (what the report reads);
-    the ablation tables give no CRoute."""
+def paper_gaps(table: str = "static_risk", better: str = BETTER, worse: str = WORSE) -> dict:
+    """metric -> the paper's ``better`` - ``worse`` in ablation ``table``, from
+    ablations/ablations.yaml (what the report reads); the ablation tables give no CRoute."""
     t = OmegaConf.load(os.path.join(HERE, "..", "..", "ablations", "ablations.yaml"))
-    rows = t.tables.static_risk.rows
-    return {c: rows[BETTER].paper[i] - rows[WORSE].paper[i] for i, c in enumerate(t.columns)}
+    rows = t.tables[table].rows
+    return {c: rows[better].paper[i] - rows[worse].paper[i] for i, c in enumerate(t.columns)}
 
 
-def pair_table(runs: dict) -> str:
-    gaps = paper_gaps()
-    lines = ["| metric | seeds | per-seed mean differences | sd | `drif` − `wo_risk`, paired, pooled | paper | "
+def pair_table(runs: dict, table: str = "static_risk", better: str = BETTER, worse: str = WORSE,
+               batches=BATCHES) -> str:
+    """``better`` - ``worse`` paired per route, per metric, over each of ``seed_parts``' seed sets."""
+    gaps = paper_gaps(table, better, worse)
+    lines = [f"| metric | seeds | per-seed mean differences | sd | `{better}` − `{worse}`, paired, pooled | paper | "
              "paper's gap inside ours? | resolved? | seeds to resolve the paper's gap | seeds to resolve ours |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for metric in METRICS:
         gap = gaps.get(metric)
-        for part in seed_parts(set(runs[BETTER]) & set(runs[WORSE]), BATCHES):
-            sub = {k: {s: runs[k][s] for s in part} for k in (BETTER, WORSE)}
-            diffs, per_seed = route_differences(sub, BETTER, WORSE, metric)
+        for part in seed_parts(set(runs[better]) & set(runs[worse]), batches):
+            sub = {k: {s: runs[k][s] for s in part} for k in (better, worse)}
+            diffs, per_seed = route_differences(sub, better, worse, metric)
             m, ci, _, n = paired_stats(diffs, per_seed)
             sd = float(np.std(per_seed, ddof=1)) if n > 1 else None
             need = (lambda g: "--" if sd is None or g is None else str(seeds_to_resolve(sd, g) or "more than 20"))
@@ -66,12 +68,12 @@ def pair_table(runs: dict) -> str:
     return "\n".join(lines)
 
 
-def scenario_table(runs: dict) -> str:
-    """drif - wo_risk DS by scenario type: one unit per seed (the type's routes, route for route)."""
-    seeds = sorted(set(runs[BETTER]) & set(runs[WORSE]))
-    units = {s: scenario_means(runs[BETTER][s]["records"], runs[WORSE][s]["records"]) for s in seeds}
+def scenario_table(runs: dict, better: str = BETTER, worse: str = WORSE) -> str:
+    """``better`` - ``worse`` DS by scenario type: one unit per seed (the type's routes, route for route)."""
+    seeds = sorted(set(runs[better]) & set(runs[worse]))
+    units = {s: scenario_means(runs[better][s]["records"], runs[worse][s]["records"]) for s in seeds}
     counts: dict = {}
-    for r in runs[BETTER][seeds[0]]["records"]:
+    for r in runs[better][seeds[0]]["records"]:
         counts[r["scenario_name"]] = counts.get(r["scenario_name"], 0) + 1
     lines = ["| scenario | routes | " + " | ".join(f"s{s}" for s in seeds) + " | mean ± 95 % t interval | units < 0 |",
              "|---|---|" + "---|" * (len(seeds) + 2)]
