@@ -26,7 +26,7 @@ RESULTS = os.path.join(ROOT, "results")
 RECIPE_FOLDERS = ("blind_recipe", "paper_recipe", "sweep_from_nothing", "sweep_narrow_heads", "wide_heads_recipe")
 #: every results script that writes README blocks (each through drif.report.write_blocks, ema's
 #: through lr_schedule's main), with its invocations; results/recovery/compare.py only prints
-SCRIPTS = [(s, []) for s in ("comfort/compare.py", "contacts/compare.py", "cpu_type/compare.py", "ema/compare.py",
+SCRIPTS = [(s, []) for s in ("ablation_seeds/compare.py", "comfort/compare.py", "contacts/compare.py", "cpu_type/compare.py", "ema/compare.py",
                              "ema_rows/compare.py", "hit_vehicles/compare.py", "lr_schedule/compare.py",
                              "more_routes/compare.py", "more_routes/spread.py", "more_seeds/compare.py",
                              "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py", "risk_seeds/compare.py",
