@@ -17,11 +17,10 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "..")
-sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds"),
-                os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "sweep_from_nothing")]
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds")]  # it adds what it imports
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from compare import BATCHES, DEFAULT_SEEDS, pair_table, scenario_table  # noqa: E402  (../risk_seeds/compare.py)
+from compare import BATCHES, DEFAULT_SEEDS, pair_table, scenario_table, shared_stage1  # noqa: E402  (../risk_seeds/compare.py)
 from drif.report import ds_by_seed_md, load_runs, merge_runs, write_blocks  # noqa: E402
 
 BETTER = "drif"
@@ -33,12 +32,10 @@ def digest_table(here: dict, drif_runs: dict) -> str:
     lines = ["| row | seed | stage 1 | `drif`'s stage 1 of the seed? | stage 2 | DS |", "|---|---|---|---|---|---|"]
     for name in PAIRS:
         for s in sorted(here.get(name, {})):
-            dig = here[name][s]["provenance"].get("checkpoint_sha256", {})
-            mate = drif_runs.get(s)
-            shared = "--" if mate is None else ("yes" if mate["provenance"].get("checkpoint_sha256", {}).get("stage1")
-                                                == dig.get("stage1") else "no")
-            lines.append(f"| `{name}` | {s} | {dig.get('stage1')} | {shared} | {dig.get('stage2')} | "
-                         f"{here[name][s]['metrics']['DS']:.2f} |")
+            run = here[name][s]
+            dig = run["provenance"].get("checkpoint_sha256", {})
+            lines.append(f"| `{name}` | {s} | {dig.get('stage1')} | {shared_stage1(run, drif_runs.get(s))} | "
+                         f"{dig.get('stage2')} | {run['metrics']['DS']:.2f} |")
     return "\n".join(lines)
 
 

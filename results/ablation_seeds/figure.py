@@ -14,8 +14,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "..")
-sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds"),
-                os.path.join(HERE, "..", "sweep_narrow_heads"), os.path.join(HERE, "..", "sweep_from_nothing")]
+sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds")]  # it adds what it imports
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from compare import paper_gaps  # noqa: E402  (../risk_seeds/compare.py)

@@ -85,15 +85,21 @@ def scenario_table(runs: dict, better: str = BETTER, worse: str = WORSE) -> str:
     return "\n".join(lines)
 
 
+def shared_stage1(run: dict, mate: dict | None) -> str:
+    """"yes" where ``mate`` drove on ``run``'s stage-1 checkpoint bytes, "no" where not, "--" without a mate."""
+    if mate is None:
+        return "--"
+    return "yes" if (mate["provenance"].get("checkpoint_sha256", {}).get("stage1")
+                     == run["provenance"].get("checkpoint_sha256", {}).get("stage1")) else "no"
+
+
 def digest_table(here: dict, before: dict) -> str:
     lines = ["| seed | stage 1 (`wo_risk`'s too?) | stage 2 | the same bytes as ../more_seeds/? | routes driven otherwise | "
              "DS here | DS there |", "|---|---|---|---|---|---|---|"]
     for s in sorted(here.get(BETTER, {})):
         run, old = here[BETTER][s], before.get(BETTER, {}).get(s)
         dig = run["provenance"].get("checkpoint_sha256", {})
-        mate = here.get(WORSE, {}).get(s)
-        shared = "--" if mate is None else ("yes" if mate["provenance"].get("checkpoint_sha256", {}).get("stage1")
-                                            == dig.get("stage1") else "no")
+        shared = shared_stage1(run, here.get(WORSE, {}).get(s))
         if old is None:
             lines.append(f"| {s} | {dig.get('stage1')} ({shared}) | {dig.get('stage2')} | -- (no run there) | -- | "
                          f"{run['metrics']['DS']:.2f} | -- |")
