@@ -30,7 +30,7 @@ SCRIPTS = [(s, []) for s in ("ablation_seeds/compare.py", "comfort/compare.py", 
                              "ema_rows/compare.py", "hit_vehicles/compare.py", "lr_schedule/compare.py",
                              "more_routes/compare.py", "more_routes/spread.py", "more_seeds/compare.py",
                              "onramp_lead/compare.py", "openblas/compare.py", "path_recipe/compare.py", "risk_seeds/compare.py",
-                             "path_recipe/status.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
+                             "path_recipe/status.py", "source_seeds/compare.py", "stage2_epochs/compare.py", "sweep_from_nothing/status.py",
                              "sweep_narrow_heads/by_scenario.py")]
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_narrow_heads"]))
 SCRIPTS.append(("sweep_from_nothing/status.py", ["--folder", "results/sweep_pinned", "--runs", "results",
