@@ -45,13 +45,13 @@ def main(out: str = os.path.join(HERE, "gaps.png")):
         ax.errorbar(m, y, xerr=ci, fmt="o", color="C0", capsize=4, zorder=3,
                     label="ours, paired, 95 % CI" if y == 0 else None)
         ax.scatter(gap, y, marker="x", s=60, color="C3", zorder=4, label="paper" if y == 0 else None)
-        ax.text(30.5, y, f"{m:+.2f} ± {ci:.2f} ({len(seeds)} seeds)",
+        ax.text(30.5, y, f"{m:+.2f} ± {ci:.2f} ({len(seeds)} seeds)".replace("-", "−"),
                 va="center", fontsize=7)
     ax.axvline(0, color="0.3", lw=0.8)
     ax.set_yticks(range(len(PAIRS)), [f"{b} − {n}" for b, n, _ in PAIRS])
     ax.set_xlim(-12, 30)
     ax.invert_yaxis()
-    ax.set_xlabel("DS difference (row − row)")
+    ax.set_xlabel("DS difference (first − second)")
     ax.set_title("The ablations at nine seeds under the pin", fontsize=10)
     ax.legend(fontsize=7, loc="lower right", frameon=False)
     fig.tight_layout()
