@@ -20,23 +20,12 @@ RESULTS = os.path.join(HERE, "..")
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds")]  # it adds what it imports
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from compare import BATCHES, DEFAULT_SEEDS, pair_table, scenario_table, shared_stage1  # noqa: E402  (../risk_seeds/compare.py)
+from compare import BATCHES, DEFAULT_SEEDS, mate_digest_table, pair_table, scenario_table  # noqa: E402  (../risk_seeds/compare.py)
 from drif.report import ds_by_seed_md, load_runs, merge_runs, write_blocks  # noqa: E402
 
 BETTER = "drif"
 #: ablation -> the paper's table that holds it beside drif (ablations/ablations.yaml)
 PAIRS = {"wo_static": "static_risk", "absolute": "supervision"}
-
-
-def digest_table(here: dict, drif_runs: dict) -> str:
-    lines = ["| row | seed | stage 1 | `drif`'s stage 1 of the seed? | stage 2 | DS |", "|---|---|---|---|---|---|"]
-    for name in PAIRS:
-        for s in sorted(here.get(name, {})):
-            run = here[name][s]
-            dig = run["provenance"].get("checkpoint_sha256", {})
-            lines.append(f"| `{name}` | {s} | {dig.get('stage1')} | {shared_stage1(run, drif_runs.get(s))} | "
-                         f"{dig.get('stage2')} | {run['metrics']['DS']:.2f} |")
-    return "\n".join(lines)
 
 
 def main():
@@ -49,7 +38,7 @@ def main():
     for name in made:
         blocks += [(f"pairs_{name}", pair_table(runs, PAIRS[name], BETTER, name, BATCHES)),
                    (f"scenarios_{name}", scenario_table(runs, BETTER, name))]
-    blocks.append(("digests", digest_table(here, runs[BETTER])))
+    blocks.append(("digests", mate_digest_table(here, PAIRS, runs[BETTER])))
     write_blocks(os.path.join(HERE, "README.md"), blocks)
 
 

@@ -93,6 +93,19 @@ def shared_stage1(run: dict, mate: dict | None) -> str:
                      == run["provenance"].get("checkpoint_sha256", {}).get("stage1")) else "no"
 
 
+def mate_digest_table(here: dict, names, drif_runs: dict) -> str:
+    """For each run of ``names`` in ``here``: its checkpoint digests, its DS, and whether it drove on
+    ``drif``'s stage-1 bytes of its seed (``shared_stage1``): the other seed folders' digests block."""
+    lines = ["| row | seed | stage 1 | `drif`'s stage 1 of the seed? | stage 2 | DS |", "|---|---|---|---|---|---|"]
+    for name in names:
+        for s in sorted(here.get(name, {})):
+            run = here[name][s]
+            dig = run["provenance"].get("checkpoint_sha256", {})
+            lines.append(f"| `{name}` | {s} | {dig.get('stage1')} | {shared_stage1(run, drif_runs.get(s))} | "
+                         f"{dig.get('stage2')} | {run['metrics']['DS']:.2f} |")
+    return "\n".join(lines)
+
+
 def digest_table(here: dict, before: dict) -> str:
     lines = ["| seed | stage 1 (`wo_risk`'s too?) | stage 2 | the same bytes as ../more_seeds/? | routes driven otherwise | "
              "DS here | DS there |", "|---|---|---|---|---|---|---|"]

@@ -22,7 +22,7 @@ RESULTS = os.path.join(HERE, "..")
 sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", "risk_seeds")]  # it adds what it imports
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
-from compare import BATCHES, DEFAULT_SEEDS, pair_table, scenario_table, shared_stage1  # noqa: E402  (../risk_seeds/compare.py)
+from compare import BATCHES, DEFAULT_SEEDS, mate_digest_table, pair_table, scenario_table  # noqa: E402  (../risk_seeds/compare.py)
 from drif.report import claims_check, ds_by_seed_md, load_runs, merge_runs, write_blocks  # noqa: E402
 
 TABLE = "risk_sources"
@@ -44,17 +44,6 @@ def claim_block(runs: dict) -> str:
     return "\n".join(lines)
 
 
-def digest_table(here: dict, drif_runs: dict) -> str:
-    lines = ["| row | seed | stage 1 | `drif`'s stage 1 of the seed? | stage 2 | DS |", "|---|---|---|---|---|---|"]
-    for name in ROWS[:2]:
-        for s in sorted(here.get(name, {})):
-            run = here[name][s]
-            dig = run["provenance"].get("checkpoint_sha256", {})
-            lines.append(f"| `{name}` | {s} | {dig.get('stage1')} | {shared_stage1(run, drif_runs.get(s))} | "
-                         f"{dig.get('stage2')} | {run['metrics']['DS']:.2f} |")
-    return "\n".join(lines)
-
-
 def main():
     runs = merge_runs(RESULTS, os.path.join(RESULTS, "risk_seeds"), HERE)
     here = load_runs(HERE)
@@ -64,7 +53,7 @@ def main():
     for better, worse in PAIRS:
         blocks += [(f"pairs_{better}_{worse}", pair_table(runs, TABLE, better, worse, BATCHES)),
                    (f"scenarios_{better}_{worse}", scenario_table(runs, better, worse))]
-    blocks.append(("digests", digest_table(here, runs["drif"])))
+    blocks.append(("digests", mate_digest_table(here, ROWS[:2], runs["drif"])))
     write_blocks(os.path.join(HERE, "README.md"), blocks)
 
 
