@@ -23,7 +23,7 @@ sys.path[:0] = [os.path.join(HERE, "..", "..", "src"), os.path.join(HERE, "..", 
 import drif  # noqa: E402,F401  (first: it pins numpy's CPU kernels)
 
 from compare import BATCHES, DEFAULT_SEEDS, mate_digest_table, pair_table, scenario_table  # noqa: E402  (../risk_seeds/compare.py)
-from drif.report import claims_check, ds_by_seed_md, load_runs, merge_runs, write_blocks  # noqa: E402
+from drif.report import claim_line, claims_check, ds_by_seed_md, load_runs, merge_runs, write_blocks  # noqa: E402
 
 TABLE = "risk_sources"
 ROWS = ("r3", "r1_r2", "drif")
@@ -35,13 +35,7 @@ def claim_block(runs: dict) -> str:
     """The risk-sources table's claims check over the seeds every row has, as drif.report writes it."""
     seeds = sorted(set.intersection(*(set(runs[n]) for n in ROWS)))
     sub = {n: {s: runs[n][s] for s in seeds} for n in ROWS}
-    lines = []
-    for text, res, verdict in claims_check(sub, TABLE):
-        tail = "" if res is None else (f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs, seeds "
-                                       + ",".join(map(str, seeds))
-                                       + (f"; weakest link {res[4][0]} − {res[4][1]}" if len(res) > 4 else ""))
-        lines.append(f"- {text}: **{verdict}**{tail}")
-    return "\n".join(lines)
+    return "\n".join(claim_line(*c) for c in claims_check(sub, TABLE))
 
 
 def main():

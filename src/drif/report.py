@@ -382,13 +382,18 @@ def render(table: list[dict], columns: list, caption: str, claims: list) -> dict
     if claims:
         md.write("\nClaims check (paired per-route differences pooled over seeds, mean ± 95% CI; with two or more "
                  "seeds the interval is at least the t-interval of the per-seed mean differences):\n\n")
-        for text, res, v in claims:
-            detail = "" if res is None else (f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
-                                             + (", one seed: the interval covers routes, not seeds" if res[3] < 2
-                                                else f", {res[3]} seeds")
-                                             + (f"; weakest link {res[4][0]} - {res[4][1]}" if len(res) > 4 else ""))
-            md.write(f"- {text}: **{v}**{detail}\n")
+        for claim in claims:
+            md.write(claim_line(*claim) + "\n")
     return {"md": md.getvalue(), "tex": tex.getvalue(), "csv": rows_csv}
+
+
+def claim_line(text: str, res, v: str) -> str:
+    """One claims-check line as the tables write it, from one of ``claims_check``'s results."""
+    detail = "" if res is None else (f" — Δ = {res[0]:+.2f} ± {res[1]:.2f} over {res[2]} route-seed pairs"
+                                     + (", one seed: the interval covers routes, not seeds" if res[3] < 2
+                                        else f", {res[3]} seeds")
+                                     + (f"; weakest link {res[4][0]} - {res[4][1]}" if len(res) > 4 else ""))
+    return f"- {text}: **{v}**{detail}"
 
 
 def write_table(base: str, rendered: dict) -> None:
